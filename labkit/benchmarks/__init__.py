@@ -1,0 +1,1 @@
+"""Benchmarks of every stage, one module per stage; see :mod:`labkit.bench`."""

@@ -1,0 +1,2 @@
+"""Benchmarks of the control stage (see labkit.bench)."""
+BENCHMARKS = {}

@@ -1,0 +1,2 @@
+"""Benchmarks of the grading stage (see labkit.bench)."""
+BENCHMARKS = {}

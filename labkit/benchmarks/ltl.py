@@ -1,0 +1,2 @@
+"""Benchmarks of the ltl stage (see labkit.bench)."""
+BENCHMARKS = {}

@@ -1,0 +1,2 @@
+"""Benchmarks of the planning stage (see labkit.bench)."""
+BENCHMARKS = {}

@@ -1,0 +1,2 @@
+"""Benchmarks of the sim stage (see labkit.bench)."""
+BENCHMARKS = {}

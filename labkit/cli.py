@@ -1,0 +1,207 @@
+"""The ``labkit`` command: parse arguments, call the library, print.
+
+Every subcommand is a thin wrapper. A :class:`labkit.errors.LabkitError` is printed
+as ``labkit: error: ...`` on stderr, without a traceback, and the exit code is 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, sort_keys=False))
+
+
+# --------------------------------------------------------------------------- stage 1-2
+def _cmd_dfa(args) -> int:
+    from labkit.ltl import parse, to_dfa
+
+    exclusive = None
+    if args.scene:
+        from labkit.planning import load_scene
+
+        exclusive = load_scene(args.scene).exclusive_groups()
+    dfa = to_dfa(parse(args.formula), exclusive=exclusive)
+    if args.hoa:
+        print(dfa.to_hoa(), end="")
+    elif args.json:
+        _print_json(dfa.to_json())
+    else:
+        print(dfa.describe())
+    return 0
+
+
+# --------------------------------------------------------------------------- stage 3-4
+def _cmd_plan(args) -> int:
+    from labkit.planning import load_scene, plan_task
+
+    scene = load_scene(args.scene)
+    result = plan_task(scene, args.task, method=args.method, cost=args.cost, heuristic=args.heuristic)
+    if args.json:
+        _print_json(result.to_json())
+    else:
+        print(result.describe())
+    return 0 if result.found else 1
+
+
+# --------------------------------------------------------------------------- stage 7
+def _cmd_run(args) -> int:
+    from labkit.sim import run_task
+
+    report = run_task(
+        scene=args.scene,
+        task=args.task,
+        out=Path(args.out),
+        gif=args.gif,
+        displace=args.displace,
+        progress=not args.json and None,
+    )
+    if args.json:
+        _print_json(report)
+    else:
+        print(f"success: {report['success']}  (trace accepted: {report['trace_accepted']})")
+        print(f"min clearance: {report['min_clearance_m']:.4f} m; "
+              f"sim {report['sim_seconds']:.1f} s in {report['wall_seconds']:.1f} s wall")
+        print(f"wrote {Path(args.out) / 'run.json'}")
+        for path in report.get("files", []):
+            print(f"wrote {path}")
+    return 0 if report["success"] else 1
+
+
+# --------------------------------------------------------------------------- figures, bench
+def _cmd_render(args) -> int:
+    from labkit.figures import render
+
+    paths = render(args.out, names=args.names, progress=False if args.json else None)
+    if args.json:
+        _print_json([str(p) for p in paths])
+    else:
+        for p in paths:
+            print(f"wrote {p}")
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from labkit.bench import run, table
+
+    rows = run(names=args.names, quick=args.quick, progress=False if args.json else None)
+    if args.json:
+        _print_json(rows)
+    else:
+        print(table(rows))
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    """The README's main job: every course figure, then Task 2 executed with its GIF."""
+    out = Path(args.out)
+    _cmd_render(argparse.Namespace(out=out / "figures", names=None, json=False))
+    return _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True,
+                                       displace=None, json=False))
+
+
+# --------------------------------------------------------------------------- grading
+def _cmd_release(args) -> int:
+    from labkit.grading import release
+
+    for path in release(Path(args.src), Path(args.out)):
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_grade(args) -> int:
+    from labkit.grading import grade
+
+    summary = grade(Path(args.submissions), Path(args.out), jobs=args.jobs,
+                    progress=False if args.json else None)
+    if args.json:
+        _print_json(summary)
+    else:
+        for student, total, maximum in summary["totals"]:
+            print(f"{student:<24} {total:>6g} / {maximum:g}")
+        print(f"wrote {Path(args.out) / 'grades.csv'}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand."""
+    p = argparse.ArgumentParser(prog="labkit", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("dfa", help="build the minimal DFA of a co-safe LTL formula")
+    s.add_argument("formula")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--json", action="store_true")
+    g.add_argument("--hoa", action="store_true", help="print HOA v1")
+    s.add_argument("--scene", help="build over the physically possible alphabet of this scene")
+    s.set_defaults(fn=_cmd_dfa)
+
+    s = sub.add_parser("plan", help="plan a task in a scene (product graph search)")
+    s.add_argument("--scene", help="scene file (default: the paper's assistive scene)")
+    s.add_argument("--task", required=True, help="a task name of the scene or a formula")
+    s.add_argument("--method", choices=["explicit", "onthefly"], default="onthefly")
+    s.add_argument("--cost", choices=["unit", "metric"], default="unit")
+    s.add_argument("--heuristic", choices=["none", "dfa"], default="dfa",
+                   help="A* heuristic for --method onthefly (none = Dijkstra)")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(fn=_cmd_plan)
+
+    s = sub.add_parser("run", help="plan and execute a task on the simulated JACO")
+    s.add_argument("--scene")
+    s.add_argument("--task", required=True)
+    s.add_argument("--out", required=True)
+    s.add_argument("--gif", action="store_true", help="also write an animated GIF and plots")
+    s.add_argument("--displace", help="OBJECT:DX,DY@STEP, move an object mid-run (m, control step)")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(fn=_cmd_run)
+
+    s = sub.add_parser("render", help="write every course figure as PNG, headless")
+    s.add_argument("--out", required=True)
+    s.add_argument("names", nargs="*", help="figure names (default: all)")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(fn=_cmd_render)
+
+    s = sub.add_parser("bench", help="run the benchmark table")
+    s.add_argument("names", nargs="*", help="benchmark names (default: all)")
+    s.add_argument("--json", action="store_true")
+    s.add_argument("--quick", action="store_true", help="fewer repetitions")
+    s.set_defaults(fn=_cmd_bench)
+
+    s = sub.add_parser("demo", help="the main job: render the figures and run Task 2 with its GIF")
+    s.add_argument("--out", default="out")
+    s.set_defaults(fn=_cmd_demo)
+
+    s = sub.add_parser("release", help="write the student versions of the course notebooks")
+    s.add_argument("src")
+    s.add_argument("--out", required=True)
+    s.set_defaults(fn=_cmd_release)
+
+    s = sub.add_parser("grade", help="grade a folder of submissions (one folder per student)")
+    s.add_argument("submissions")
+    s.add_argument("--out", required=True)
+    s.add_argument("--jobs", type=int, default=1)
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(fn=_cmd_grade)
+    return p
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``labkit`` console script."""
+    from labkit.errors import LabkitError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.fn(args)
+    except LabkitError as exc:
+        print(f"labkit: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("labkit: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,2 @@
+"""Course figures of this stage, registered for `labkit render` (see labkit.figures)."""
+FIGURES = {}

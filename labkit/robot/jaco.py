@@ -1,0 +1,52 @@
+"""The Kinova JACO2 6-DOF (j2n6s300) from Kinova's published classic DH table.
+
+Lengths (m): D1 = 0.2755, D2 = 0.4100, D3 = 0.2073, D4 = D5 = 0.0741, D6 = 0.1600,
+e2 = 0.0098; wrist angle 60 deg (aa = 30 deg) gives the effective offsets d4b, d5b, d6b.
+Limits: J2 in [47, 313] deg, J3 in [19, 341] deg, the others continuous; velocity
+36 deg/s (J1-J3) and 48 deg/s (J4-J6).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from labkit.robot.dh import DHJoint, SerialArm
+
+D1, D2, D3, D4, D5, D6, E2 = 0.2755, 0.4100, 0.2073, 0.0741, 0.0741, 0.1600, 0.0098
+AA = np.radians(30.0)
+D4B = D3 + np.sin(AA) / np.sin(2 * AA) * D4
+D5B = np.sin(AA) / np.sin(2 * AA) * (D4 + D5)
+D6B = np.sin(AA) / np.sin(2 * AA) * D5 + D6
+
+DH_TABLE = (
+    DHJoint(a=0.0, d=D1, alpha=np.pi / 2, offset=0.0, sign=-1.0),
+    DHJoint(a=D2, d=0.0, alpha=np.pi, offset=-np.pi / 2),
+    DHJoint(a=0.0, d=-E2, alpha=np.pi / 2, offset=np.pi / 2),
+    DHJoint(a=0.0, d=-D4B, alpha=2 * AA, offset=0.0),
+    DHJoint(a=0.0, d=-D5B, alpha=2 * AA, offset=-np.pi),
+    DHJoint(a=0.0, d=-D6B, alpha=np.pi, offset=np.pi / 2),
+)
+
+Q_MIN = np.radians([-np.inf, 47.0, 19.0, -np.inf, -np.inf, -np.inf])
+Q_MAX = np.radians([np.inf, 313.0, 341.0, np.inf, np.inf, np.inf])
+QD_MAX = np.radians([36.0, 36.0, 36.0, 48.0, 48.0, 48.0])
+
+#: Kinova's "home" configuration of the j2n6s300 (rad).
+Q_HOME = np.radians([275.0, 167.5, 57.5, 240.0, 82.5, 75.0])
+
+
+def jaco(base=None, tool=None) -> SerialArm:
+    """The JACO2 6-DOF as a :class:`SerialArm`, optionally placed at ``base`` (4x4).
+
+    >>> arm = jaco()
+    >>> arm.n, round(float(np.degrees(arm.qd_max[0])), 1)
+    (6, 36.0)
+    """
+    return SerialArm(
+        name="jaco2_j2n6s300",
+        joints=DH_TABLE,
+        q_min=Q_MIN.copy(),
+        q_max=Q_MAX.copy(),
+        qd_max=QD_MAX.copy(),
+        base=np.eye(4) if base is None else np.asarray(base, dtype=float),
+        tool=np.eye(4) if tool is None else np.asarray(tool, dtype=float),
+    )
