@@ -1,0 +1,450 @@
+"""The scene: objects O, locations 𝓛 with their labels Γ, and the workspace (paper §3.1, §4).
+
+A scene file is TOML (read with :mod:`tomllib`), SI units throughout (m, kg, rad)::
+
+    name = "assistive"
+    [table]      centre = [x, y, z], size = [sx, sy, sz], rgba = [r, g, b, a]
+    [[walls]]    name, centre, size, rgba              (boxes with thickness)
+    [robot]      model, base = [x, y, z], yaw, reach, shoulder_height, gripper_opening
+    [inter]      position = [x, y, z]                  (where loc_inter is, above the table)
+    [person]     position = [x, y, z], yaw             (optional, for the picture)
+    [[locations]] name, label, centre = [x, y], size = [sx, sy, sz], rgba
+    [[objects]]  name, size = [sx, sy, sz], rgba, mass, at = "<location name>"
+    [tasks]      <task name> = "<co-safe LTL formula over obj@label>"
+
+A location's ``centre`` is given on the table top (its z is the table-top height); its
+``size`` is the full size of the region box standing on the table (the controller's
+keep-in box). Sizes are full edge lengths; :attr:`Location.extents` are half sizes.
+The table top is ``table.centre[2] + table.size[2] / 2``.
+
+Loading checks every field and raises :class:`~labkit.errors.SceneError` naming it
+(``locations[2].centre``, ``objects.meat.at``, ``tasks.task1``, ...): a malformed file,
+a missing or mistyped field, duplicate names, two objects in one location, an object in
+no location, a region off the table or out of the arm's reach (every corner of its top
+face within ``reach`` of the shoulder), overlapping regions, an object that does not fit
+its region or the gripper, and a task formula naming an unknown object or label (with
+the closest known name suggested).
+
+Examples
+--------
+>>> scene = load_scene()
+>>> scene.object_names
+('meat', 'salad', 'book', 'pen')
+>>> scene.labels
+('book', 'cool', 'heat', 'pen', 'pers', 'prep', 'wait')
+>>> scene.label_of("pers-2"), scene.initial["book"]
+('pers', 'pers-1')
+>>> sorted(scene.exclusive_groups()[0])[:2]
+['meat@book', 'meat@cool']
+"""
+from __future__ import annotations
+
+import difflib
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from labkit.errors import SceneError
+
+INTER = "inter"
+"""Name of the intermediate location loc_inter (§3.2): the gripper, and what it holds."""
+
+DEFAULT_SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "assistive.toml"
+
+_AP = re.compile(r"([A-Za-z_][A-Za-z0-9_\-]*)@([A-Za-z_][A-Za-z0-9_\-]*)")
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned box: ``centre`` (3,), full ``size`` (3,) in m, colour ``rgba``."""
+
+    name: str
+    centre: tuple
+    size: tuple
+    rgba: tuple
+
+    @property
+    def extents(self) -> tuple:
+        """Half sizes (m)."""
+        return tuple(s / 2 for s in self.size)
+
+    @property
+    def top(self) -> float:
+        """Height of the top face (m)."""
+        return self.centre[2] + self.size[2] / 2
+
+
+@dataclass(frozen=True)
+class Location:
+    """A region of interest: ``name``, ``label`` ∈ Γ, ``centre`` (3,) on the table top,
+    full ``size`` (3,) of the region box standing on the table, ``rgba``."""
+
+    name: str
+    label: str
+    centre: tuple
+    size: tuple
+    rgba: tuple
+
+    @property
+    def extents(self) -> tuple:
+        """Half sizes (m) of the region box."""
+        return tuple(s / 2 for s in self.size)
+
+    def box(self) -> tuple:
+        """``(lo, hi)`` corners (3-tuples, m) of the region box (bottom on the table top)."""
+        (x, y, z), (hx, hy, _) = self.centre, self.extents
+        return (x - hx, y - hy, z), (x + hx, y + hy, z + self.size[2])
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """A cuboid object: ``name``, full ``size`` (3,) in m, ``rgba``, ``mass`` in kg."""
+
+    name: str
+    size: tuple
+    rgba: tuple
+    mass: float
+
+
+@dataclass(frozen=True)
+class Robot:
+    """The arm's base pose and reach: ``base`` (3,) on the table, ``yaw`` (rad) about +z."""
+
+    model: str
+    base: tuple
+    yaw: float
+    reach: float
+    shoulder_height: float
+    gripper_opening: float
+
+    @property
+    def shoulder(self) -> tuple:
+        """Position (3,) of the shoulder (joint 2 axis), ``shoulder_height`` above the base."""
+        x, y, z = self.base
+        return (x, y, z + self.shoulder_height)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """An immutable scene: workspace geometry, objects, locations, initial arrangement, tasks.
+
+    ``objects`` and ``locations`` keep the file's order (the abstraction's object order);
+    ``initial`` maps object → location name; ``tasks`` maps task name → formula text
+    (both are read-only views, :class:`types.MappingProxyType`).
+    """
+
+    name: str
+    table: Box
+    walls: tuple
+    robot: Robot
+    inter: tuple
+    objects: tuple
+    locations: tuple
+    initial: object
+    tasks: object
+    person: tuple | None = None
+    person_yaw: float = 0.0
+    path: str | None = None
+
+    # ------------------------------------------------------------------ accessors
+    @property
+    def object_names(self) -> tuple:
+        """Object names, in the file's order."""
+        return tuple(o.name for o in self.objects)
+
+    @property
+    def location_names(self) -> tuple:
+        """Location names, in the file's order (``inter`` excluded)."""
+        return tuple(loc.name for loc in self.locations)
+
+    @property
+    def labels(self) -> tuple:
+        """The label set Γ, sorted."""
+        return tuple(sorted({loc.label for loc in self.locations}))
+
+    @property
+    def label_map(self) -> dict:
+        """Location name → label (the function 𝓛: 𝓛 → Γ of §3.2)."""
+        return {loc.name: loc.label for loc in self.locations}
+
+    def label_of(self, location: str) -> str | None:
+        """The label of a location; ``None`` for ``inter`` (it has no label)."""
+        if location == INTER:
+            return None
+        return self.location(location).label
+
+    def location(self, name: str) -> Location:
+        """The location called ``name`` (raises :class:`SceneError` with a suggestion)."""
+        for loc in self.locations:
+            if loc.name == name:
+                return loc
+        raise SceneError(f"unknown location {name!r}{_suggest(name, self.location_names)}")
+
+    def object(self, name: str) -> SceneObject:
+        """The object called ``name`` (raises :class:`SceneError` with a suggestion)."""
+        for obj in self.objects:
+            if obj.name == name:
+                return obj
+        raise SceneError(f"unknown object {name!r}{_suggest(name, self.object_names)}")
+
+    def position(self, location: str) -> tuple:
+        """End-effector reference point (3,) of a location: its centre, or ``inter``'s position."""
+        return self.inter if location == INTER else self.location(location).centre
+
+    @property
+    def arrangement0(self) -> tuple:
+        """Initial arrangement as a tuple of location names in object order (o_𝓛 of v0)."""
+        return tuple(self.initial[o] for o in self.object_names)
+
+    def propositions(self) -> tuple:
+        """Every proposition ``obj@label`` of the scene (O × Γ), sorted."""
+        return tuple(f"{o}@{lab}" for o in sorted(self.object_names) for lab in self.labels)
+
+    def exclusive_groups(self) -> tuple:
+        """Per object (file order), the frozenset of its propositions ``obj@label`` over Γ:
+        at most one of each group is true in any physical letter (an object is in one place)."""
+        return tuple(frozenset(f"{o}@{lab}" for lab in self.labels) for o in self.object_names)
+
+    def check_propositions(self, aps, where: str = "formula") -> None:
+        """Raise :class:`SceneError` unless every name in ``aps`` is ``obj@label`` of this scene."""
+        for ap in sorted(aps):
+            obj, sep, lab = ap.partition("@")
+            if not sep:
+                raise SceneError(f"{where}: proposition {ap!r} is not of the form object@label"
+                                 f"{_suggest(ap, self.propositions() + tuple(self.tasks))}")
+            if obj not in self.object_names:
+                raise SceneError(f"{where}: unknown object {obj!r} in {ap!r}"
+                                 f"{_suggest(obj, self.object_names)}")
+            if lab not in self.labels:
+                raise SceneError(f"{where}: unknown label {lab!r} in {ap!r}"
+                                 f"{_suggest(lab, self.labels)}")
+
+    def resolve_task(self, name_or_formula: str):
+        """A task name of this scene, or a formula text, as a checked ``labkit.ltl.Formula``.
+
+        Raises
+        ------
+        SceneError
+            a proposition names an unknown object or label (closest name suggested).
+        LTLSyntaxError, NotCoSafeError
+            the text does not parse.
+        """
+        from labkit.ltl import parse
+
+        text = self.tasks.get(name_or_formula, name_or_formula)
+        where = f"tasks.{name_or_formula}" if name_or_formula in self.tasks else "formula"
+        formula = parse(text)
+        self.check_propositions(formula.aps, where)
+        return formula
+
+    def with_arrangement(self, initial: dict) -> "Scene":
+        """A copy with another initial arrangement (object → location), checked."""
+        from types import MappingProxyType
+
+        _check_arrangement(initial, self.object_names, self.location_names, "initial")
+        return Scene(**{**self.__dict__, "initial": MappingProxyType(dict(initial))})
+
+
+# ---------------------------------------------------------------------- loading
+def _suggest(name: str, known) -> str:
+    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.5)
+    return f" (did you mean {close[0]!r}?)" if close else f"; known: {', '.join(map(str, known))}"
+
+
+def _get(table: dict, key: str, kind, where: str, default=...):
+    if key not in table:
+        if default is not ...:
+            return default
+        raise SceneError(f"{where}.{key}: missing field")
+    value = table[key]
+    ok = isinstance(value, kind) and not (kind in (int, float, (int, float)) and isinstance(value, bool))
+    if not ok:
+        raise SceneError(f"{where}.{key}: expected {getattr(kind, '__name__', 'number')}, "
+                         f"got {type(value).__name__} {value!r}")
+    return value
+
+
+def _vec(table: dict, key: str, n: int, where: str, positive=False, unit=False, default=...) -> tuple:
+    value = _get(table, key, list, where, default)
+    if value is None:
+        return None
+    if len(value) != n or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        raise SceneError(f"{where}.{key}: expected {n} numbers, got {value!r}")
+    vec = tuple(float(v) for v in value)
+    if not all(math.isfinite(v) for v in vec):
+        raise SceneError(f"{where}.{key}: not finite: {value!r}")
+    if positive and min(vec) <= 0:
+        raise SceneError(f"{where}.{key}: sizes must be positive, got {value!r}")
+    if unit and not all(0.0 <= v <= 1.0 for v in vec):
+        raise SceneError(f"{where}.{key}: colour components must lie in [0, 1], got {value!r}")
+    return vec
+
+
+def _num(table: dict, key: str, where: str, positive=False, default=...) -> float:
+    value = float(_get(table, key, (int, float), where, default))
+    if positive and value <= 0:
+        raise SceneError(f"{where}.{key}: must be positive, got {value}")
+    return value
+
+
+def _name(table: dict, where: str, seen: set) -> str:
+    name = _get(table, "name", str, where)
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_\-]*", name):
+        raise SceneError(f"{where}.name: {name!r} is not a name (letters, digits, _ and -)")
+    if name in seen:
+        raise SceneError(f"{where}.name: duplicate name {name!r}")
+    seen.add(name)
+    return name
+
+
+def _box(table: dict, where: str) -> Box:
+    return Box(table.get("name", where), _vec(table, "centre", 3, where),
+               _vec(table, "size", 3, where, positive=True),
+               _vec(table, "rgba", 4, where, unit=True, default=[0.7, 0.7, 0.7, 1.0]))
+
+
+def _list(data: dict, key: str) -> list:
+    items = _get(data, key, list, "scene")
+    if not items or not all(isinstance(t, dict) for t in items):
+        raise SceneError(f"{key}: expected a non-empty array of tables ([[{key}]])")
+    return items
+
+
+def _check_arrangement(initial: dict, objects, locations, where: str) -> None:
+    for obj in objects:
+        if obj not in initial:
+            raise SceneError(f"{where}.{obj}: object {obj!r} is in no location")
+    used = {}
+    for obj, loc in initial.items():
+        if obj not in objects:
+            raise SceneError(f"{where}.{obj}: unknown object{_suggest(obj, objects)}")
+        if loc not in locations:
+            raise SceneError(f"{where}.{obj}: unknown location {loc!r}{_suggest(loc, locations)}")
+        if loc in used:
+            raise SceneError(f"{where}.{obj}: location {loc!r} already holds {used[loc]!r} "
+                             "(one object per location)")
+        used[loc] = obj
+
+
+def parse_scene(text: str, path: str | None = None) -> Scene:
+    """A :class:`Scene` from the text of a scene file (see the module docstring)."""
+    from types import MappingProxyType
+
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{path or 'scene'}: malformed TOML: {exc}") from None
+
+    name = _get(data, "name", str, "scene", default="scene")
+    table = _box(_get(data, "table", dict, "scene"), "table")
+    walls = tuple(_box(w, f"walls[{i}]") for i, w in enumerate(_get(data, "walls", list, "scene", default=[])))
+    r = _get(data, "robot", dict, "scene")
+    robot = Robot(_get(r, "model", str, "robot", default="j2n6s300"), _vec(r, "base", 3, "robot"),
+                  _num(r, "yaw", "robot", default=0.0), _num(r, "reach", "robot", positive=True),
+                  _num(r, "shoulder_height", "robot", positive=True),
+                  _num(r, "gripper_opening", "robot", positive=True))
+    inter = _vec(_get(data, "inter", dict, "scene"), "position", 3, "inter")
+    person = data.get("person")
+    person_pos = _vec(person, "position", 3, "person") if person is not None else None
+    person_yaw = _num(person, "yaw", "person", default=0.0) if person is not None else 0.0
+
+    top = table.top
+    seen: set = {INTER}
+    locations = []
+    for i, t in enumerate(_list(data, "locations")):
+        where = f"locations[{i}]"
+        if t.get("name") == INTER:
+            raise SceneError(f"{where}.name: {INTER!r} is reserved for the intermediate location")
+        loc_name = _name(t, where, seen)
+        where = f"locations.{loc_name}"
+        label = _get(t, "label", str, where)
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", label):
+            raise SceneError(f"{where}.label: {label!r} is not an identifier")
+        cx, cy = _vec(t, "centre", 2, where)
+        locations.append(Location(loc_name, label, (cx, cy, top), _vec(t, "size", 3, where, positive=True),
+                                  _vec(t, "rgba", 4, where, unit=True, default=[0.5, 0.5, 0.5, 0.5])))
+    seen = set()
+    objects, initial = [], {}
+    for i, t in enumerate(_list(data, "objects")):
+        obj_name = _name(t, f"objects[{i}]", seen)
+        where = f"objects.{obj_name}"
+        objects.append(SceneObject(obj_name, _vec(t, "size", 3, where, positive=True),
+                                   _vec(t, "rgba", 4, where, unit=True, default=[0.8, 0.8, 0.8, 1.0]),
+                                   _num(t, "mass", where, positive=True, default=0.1)))
+        if "at" not in t:
+            raise SceneError(f"{where}.at: missing field (object {obj_name!r} is in no location)")
+        initial[obj_name] = _get(t, "at", str, where)
+    tasks = _get(data, "tasks", dict, "scene", default={})
+    for key, value in tasks.items():
+        if not isinstance(value, str):
+            raise SceneError(f"tasks.{key}: expected a formula string, got {type(value).__name__}")
+
+    scene = Scene(name, table, walls, robot, inter, tuple(objects), tuple(locations),
+                  MappingProxyType(initial), MappingProxyType(dict(tasks)), person_pos, person_yaw,
+                  None if path is None else str(path))
+    _validate(scene)
+    return scene
+
+
+def _validate(scene: Scene) -> None:
+    """Geometric and logical checks of a parsed scene (see the module docstring)."""
+    objects, names = scene.object_names, scene.location_names
+    _check_arrangement({o: scene.initial[o] for o in objects}, objects, names, "objects")
+    (tx, ty, _), (thx, thy, _) = scene.table.centre, scene.table.extents
+    shoulder = scene.robot.shoulder
+    reach = scene.robot.reach
+
+    def far(point) -> float:
+        return math.dist(point, shoulder)
+
+    if far(scene.inter) > reach:
+        raise SceneError(f"inter.position: {far(scene.inter):.3f} m from the shoulder, beyond the "
+                         f"reach {reach} m")
+    for loc in scene.locations:
+        where = f"locations.{loc.name}"
+        (x0, y0, z), (x1, y1, _) = loc.box()
+        if x0 < tx - thx or x1 > tx + thx or y0 < ty - thy or y1 > ty + thy:
+            raise SceneError(f"{where}.centre: region {loc.name!r} is not on the table")
+        corners = [(x, y, z) for x in (x0, x1) for y in (y0, y1)]
+        worst = max(far(c) for c in corners)
+        if worst > reach:
+            raise SceneError(f"{where}.centre: region {loc.name!r} is out of reach ({worst:.3f} m "
+                             f"from the shoulder, reach {reach} m)")
+    for i, a in enumerate(scene.locations):
+        (ax0, ay0, _), (ax1, ay1, _) = a.box()
+        for b in scene.locations[i + 1:]:
+            (bx0, by0, _), (bx1, by1, _) = b.box()
+            if ax0 < bx1 and bx0 < ax1 and ay0 < by1 and by0 < ay1:
+                raise SceneError(f"locations.{b.name}.centre: region {b.name!r} overlaps {a.name!r}")
+    for obj in scene.objects:
+        where = f"objects.{obj.name}.size"
+        if min(obj.size[:2]) > scene.robot.gripper_opening:
+            raise SceneError(f"{where}: {obj.name!r} is wider than the gripper opening "
+                             f"{scene.robot.gripper_opening} m")
+        for loc in scene.locations:  # any object may be placed in any region
+            if max(obj.size[:2]) > max(loc.size[:2]) or min(obj.size[:2]) > min(loc.size[:2]):
+                raise SceneError(f"{where}: {obj.name!r} does not fit region {loc.name!r}")
+    for task, text in scene.tasks.items():
+        for obj, lab in _AP.findall(text):
+            scene.check_propositions([f"{obj}@{lab}"], f"tasks.{task}")
+
+
+def load_scene(path=None) -> Scene:
+    """Load and check a scene file; ``None`` → the paper's scene ``assets/scenes/assistive.toml``.
+
+    Raises
+    ------
+    SceneError
+        the file is missing or malformed, or a field is missing, mistyped or invalid
+        (the message names the field).
+    """
+    if isinstance(path, Scene):
+        return path
+    path = DEFAULT_SCENE if path is None else Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SceneError(f"cannot read scene file {str(path)!r}: {exc.strerror}") from None
+    return parse_scene(text, str(path))

@@ -1,0 +1,111 @@
+"""The scene file and its loader: the paper's scene, and every bad scene refused by field."""
+import math
+import os
+
+import pytest
+
+from labkit.errors import SceneError
+from labkit.planning.scene import DEFAULT_SCENE, INTER, load_scene, parse_scene
+
+TEXT = DEFAULT_SCENE.read_text()
+
+
+def test_paper_scene_contents():
+    s = load_scene()
+    assert s.object_names == ("meat", "salad", "book", "pen")
+    assert len(s.locations) == 8
+    assert [loc.label for loc in s.locations].count("pers") == 2
+    assert s.labels == ("book", "cool", "heat", "pen", "pers", "prep", "wait")
+    assert dict(s.initial) == {"meat": "prep", "salad": "wait", "book": "pers-1", "pen": "pen"}
+    assert set(s.tasks) == {"task1", "task2"}
+    assert len(s.walls) == 2 and s.table.top == pytest.approx(0.75)
+    for loc in s.locations:  # every region on the table top, inside the reach
+        assert loc.centre[2] == pytest.approx(s.table.top)
+        assert math.dist(loc.centre, s.robot.shoulder) < s.robot.reach
+    for obj in s.objects:
+        assert min(obj.size[:2]) <= s.robot.gripper_opening
+    assert s.position(INTER) == s.inter and s.label_of(INTER) is None
+
+
+def test_loads_from_any_cwd(tmp_path):
+    old = os.getcwd()
+    try:
+        os.chdir(tmp_path)
+        assert load_scene().name == "assistive"
+    finally:
+        os.chdir(old)
+
+
+def test_scene_is_immutable():
+    s = load_scene()
+    with pytest.raises(Exception):
+        s.name = "x"
+    with pytest.raises(TypeError):
+        s.initial["meat"] = "heat"
+
+
+def test_exclusive_groups_cover_each_object():
+    s = load_scene()
+    groups = s.exclusive_groups()
+    assert len(groups) == 4
+    assert groups[0] == frozenset(f"meat@{lab}" for lab in s.labels)
+    assert frozenset().union(*groups) == frozenset(s.propositions())
+
+
+def test_resolve_task_and_suggestions():
+    s = load_scene()
+    f = s.resolve_task("task1")
+    assert f.aps == {"meat@heat", "salad@pers", "meat@pers"}
+    assert s.resolve_task("E meat@cool").aps == {"meat@cool"}
+    with pytest.raises(SceneError, match="did you mean 'salad'"):
+        s.resolve_task("E salat@pers")
+    with pytest.raises(SceneError, match="did you mean 'pers'"):
+        s.resolve_task("E meat@person")
+    with pytest.raises(SceneError, match="task1"):
+        s.resolve_task("task3")
+
+
+def test_with_arrangement_checks():
+    s = load_scene()
+    t = s.with_arrangement({"meat": "heat", "salad": "wait", "book": "book", "pen": "pen"})
+    assert t.arrangement0 == ("heat", "wait", "book", "pen") and s.arrangement0[0] == "prep"
+    with pytest.raises(SceneError, match="one object per location"):
+        s.with_arrangement({"meat": "wait", "salad": "wait", "book": "book", "pen": "pen"})
+
+
+BAD = [
+    # (replace this, by this, the error names this field)
+    ('at = "wait"', 'at = "prep"', r"objects\.salad.*one object per location"),
+    ('at = "wait"\n', "\n", r"objects\.salad\.at.*no location"),
+    ('at = "wait"', 'at = "waiting"', r"unknown location 'waiting'.*did you mean 'wait'"),
+    ("salad@pers & X E meat@pers", "salad@perss & X E meat@pers", r"tasks\.task1.*'perss'.*'pers'"),
+    ("salad@pers & X E meat@pers", "salat@pers & X E meat@pers", r"tasks\.task1.*'salat'"),
+    ("centre = [-0.48, 0.12]", "centre = [-0.78, -0.45]", r"locations\.prep\.centre.*(not on the table|reach)"),
+    ("reach = 0.91", "reach = 0.5", r"out of reach"),
+    ("centre = [-0.46, -0.16]", "centre = [-0.46, 0.06]", r"locations\.heat\.centre.*overlaps 'prep'"),
+    ('name = "heat"', 'name = "prep"', r"locations\[1\]\.name.*duplicate"),
+    ('name = "heat"', 'name = "inter"', r"reserved"),
+    ("size = [0.06, 0.06, 0.05]", "size = [0.10, 0.10, 0.05]", r"objects\.meat\.size.*gripper"),
+    ("size = [0.06, 0.06, 0.05]", "size = [0.06, 0.06]", r"objects\.meat\.size.*3 numbers"),
+    ("mass = 0.15", 'mass = "heavy"', r"objects\.meat\.mass.*expected"),
+    ("mass = 0.15", "mass = -1.0", r"objects\.meat\.mass.*positive"),
+    ('label = "cool"', "label = 3", r"locations\.cool\.label.*expected str"),
+    ("\n[robot]\n", "\n[robott]\n", r"scene\.robot.*missing"),
+    ("shoulder_height = 0.2755\n", "\n", r"robot\.shoulder_height.*missing"),
+    ("rgba = [0.9, 0.15, 0.15, 0.5]", "rgba = [2.0, 0.15, 0.15, 0.5]", r"locations\.heat\.rgba"),
+    ("position = [0.0, -0.02, 1.05]", "position = [0.0, -0.02, 2.5]", r"inter\.position.*reach"),
+    ('task1 = "', 'task1 = 3 #"', r"tasks\.task1.*formula string"),
+    ("\n[table]\n", "\n[table\n", r"malformed TOML"),
+]
+
+
+@pytest.mark.parametrize("old, new, message", BAD)
+def test_bad_scene_names_the_field(old, new, message):
+    assert old in TEXT
+    with pytest.raises(SceneError, match=message):
+        parse_scene(TEXT.replace(old, new, 1))
+
+
+def test_missing_file():
+    with pytest.raises(SceneError, match="cannot read"):
+        load_scene("/nonexistent/scene.toml")
