@@ -1,0 +1,99 @@
+"""The PyBullet scene, the cameras and the fcl clearance monitor."""
+import numpy as np
+import pytest
+
+from labkit.planning import load_scene
+from labkit.robot.jaco import jaco
+from labkit.sim import camera
+from labkit.sim.clearance import GRIPPER_LINKS, ClearanceMonitor
+from labkit.sim.urdf import link_shapes
+from labkit.sim.world import base_pose, build_world, home_configuration
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene()
+
+
+@pytest.fixture(scope="module")
+def world(scene):
+    w = build_world(scene)
+    for _ in range(50):
+        w.step()
+    yield w
+    w.close()
+
+
+def test_objects_rest_on_the_table_in_their_regions(scene, world):
+    for obj in scene.objects:
+        x, y, z = world.object_pose(obj.name)[:3, 3]
+        loc = scene.location(scene.initial[obj.name])
+        assert (x, y) == pytest.approx(loc.centre[:2], abs=1e-3)
+        assert z == pytest.approx(scene.table.top + obj.size[2] / 2, abs=2e-3)
+
+
+def test_home_configuration_puts_the_gripper_down_at_inter(scene, world):
+    q = home_configuration(scene)
+    T = jaco(base=base_pose(scene)).ee_pose(q)
+    assert T[:3, 3] == pytest.approx(scene.inter, abs=1e-9)
+    assert T[:3, 2] == pytest.approx([0, 0, -1], abs=1e-9)
+    # the simulator agrees with labkit's kinematics on the robot's base pose
+    world.set_arm(q)
+    assert np.abs(world.link_pose("jaco_link_6") - T).max() < 1e-6
+
+
+def _gripper_lowest_point(world):
+    """Lowest z of every gripper shape, from box corners / cylinder end faces (no fcl)."""
+    low = np.inf
+    for s in link_shapes():
+        if not s.collide or s.link not in GRIPPER_LINKS:
+            continue
+        T = world.link_pose(s.link) @ s.pose
+        if s.kind == "box":
+            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+            pts = (T[:3, :3] @ (corners * np.asarray(s.size) / 2).T).T + T[:3, 3]
+            low = min(low, pts[:, 2].min())
+        else:  # a cylinder: lowest point of its end-face rims
+            r, length = s.size
+            axis = T[:3, 2]
+            rim = r * np.sqrt(max(0.0, 1 - axis[2] ** 2))
+            low = min(low, T[2, 3] - abs(axis[2]) * length / 2 - rim)
+    return low
+
+
+def test_clearance_to_the_table_equals_the_gripper_height_above_it(scene, world):
+    monitor = ClearanceMonitor({"table": scene.table.size})
+    poses = {link: world.link_pose(link) for link in GRIPPER_LINKS}
+    table = np.eye(4)
+    table[:3, 3] = scene.table.centre
+    d = monitor.distances(poses, {"table": table}, ["table"])["table"]
+    assert d == pytest.approx(_gripper_lowest_point(world) - scene.table.top, abs=1e-6)
+    # lift the table into the fingers: the signed distance goes negative by the overlap
+    table[2, 3] += d + 0.01
+    assert monitor.distances(poses, {"table": table}, ["table"])["table"] == pytest.approx(-0.01, abs=1e-6)
+
+
+def test_held_box_counts_as_gripper(scene, world):
+    monitor = ClearanceMonitor({"table": scene.table.size, "meat": scene.object("meat").size})
+    poses = {link: world.link_pose(link) for link in GRIPPER_LINKS}
+    table = np.eye(4)
+    table[:3, 3] = scene.table.centre
+    held = world.link_pose("jaco_link_6").copy()
+    held[2, 3] = scene.table.top + 0.2  # a box hanging 0.2 m above the table
+    d = monitor.distances(poses, {"table": table, "meat": held}, ["table"], held="meat")["table"]
+    assert d == pytest.approx(0.2 - scene.object("meat").size[2] / 2, abs=1e-6)
+
+
+def test_top_view_labels_every_region(scene, world):
+    cam = camera.top_camera(scene)
+    uv = cam.project([loc.centre for loc in scene.locations], 320, 240)
+    assert np.all((uv > 0) & (uv < [320, 240]))
+    # the back of the table (+y) is at the top of the image, the person's side at the bottom
+    front, back = cam.project([(0, -0.4, scene.table.top), (0, 0.4, scene.table.top)], 320, 240)
+    assert back[1] < front[1]
+    image = camera.snapshot(world, "top", 320, 240)
+    assert image.shape == (240, 320, 3) and image.dtype == np.uint8
+    # the heat patch is red where the projection says it is
+    u, v = cam.project([scene.location("heat").centre], 320, 240)[0].astype(int)
+    r, g, b = image[v, u].astype(int)
+    assert r > 150 and g < 90 and b < 90
