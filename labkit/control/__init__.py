@@ -1,1 +1,18 @@
-"""labkit.control"""
+"""Stage 5-6: VFI geometry and the constrained kinematic controller (paper §2.2, §3.3).
+
+- :mod:`~labkit.control.geometry` — Point, Line, Plane, Region (relaxed task region),
+  Cylinder (semi-infinite, cut by a plane); the sign conventions.
+- :mod:`~labkit.control.distances` — distances of a robot point and their Jacobians.
+- :mod:`~labkit.control.vfi` — row builders returning ``(W, w)`` blocks (eq. 3-6, joints).
+- :mod:`~labkit.control.qp` — eq. (2) as a :class:`QP`, cvxpy and OSQP backends.
+- :mod:`~labkit.control.controller` — :class:`Goal`, :class:`Controller`,
+  :class:`StepResult`, :func:`simulate` (kinematic closed loop).
+
+Imports neither pybullet nor :mod:`labkit.planning`.
+"""
+from labkit.control.controller import STATUSES, Controller, Goal, StepResult, simulate
+from labkit.control.geometry import Cylinder, Line, Plane, Point, Region
+from labkit.control.qp import QP, Solution, solve_eq2
+
+__all__ = ["Controller", "Cylinder", "Goal", "Line", "Plane", "Point", "QP", "Region", "STATUSES",
+           "Solution", "StepResult", "simulate", "solve_eq2"]

@@ -1,0 +1,266 @@
+"""The VFI-constrained kinematic controller of eq. (2) with the constraint set of §3.3.
+
+Build a :class:`Goal` from plain primitives, make a :class:`Controller` once, then call
+``controller.step(q, goal)`` every control period and integrate ``result.qdot``::
+
+    from labkit.control import Controller, Cylinder, Goal, Plane, Region
+    goal = Goal(
+        region=Region(centre=[0.45, -0.2, 0.80], extents=[0.20, 0.15, 0.10], name="heat"),
+        height=0.80,                                   # target EE height (world z, m)
+        keep_out=(Plane.horizontal(0.72, "table"),     # normals point to the allowed side
+                  Plane.through([0.0, -0.6, 0.0], [0.0, 1.0, 0.0], "wall")),
+        cylinders=(Cylinder.vertical([0.3, 0.1], radius=0.07, top_height=0.86, name="salad"),),
+    )
+    controller = Controller(jaco(base=...), eta=2.0, lam=0.01, d_safe=0.02)
+    result = controller.step(q, goal)                  # StepResult
+    q = q + dt * result.qdot
+
+What one step solves (eq. 2): ``min |J q_dot + eta x_tilde|^2 + lam |q_dot|^2`` s.t.
+
+- the task error ``x_tilde = z_ee - height``, the signed distance of the end effector to
+  the horizontal plane of the target region (§3.3), with ``J`` its Jacobian row;
+- the region's four lateral planes as keep-in rows (eq. 3, d_safe inside each face; a
+  violated row demands at most ``max_approach`` m/s, see :func:`~labkit.control.vfi.region_rows`);
+- every keep-out plane (walls, table) as eq. (3) with ``d_safe``;
+- every cylinder as eq. (4)-(6) (radius and top height already include their margins);
+- joint velocity limits and joint position dampers (rate ``eta_joint``) as bounds.
+
+**Departure from the paper (pick-and-place needs it):** with ``point_down=True`` the
+cost also holds ``w_down |J_e q_dot + eta e|^2``, where ``e = a - (0, 0, -1)`` is the
+error of the tool z axis ``a`` from pointing straight down and ``J_e = -[a]_x J_w``.
+The paper's task only fixes the height; a gripper that reaches the height tilted or
+sideways cannot close around an object standing on the table, nor set one down upright.
+The yaw about the vertical stays free. Turn it off for the planar arm.
+
+**Failures:** ``result.qdot`` is never NaN and never stale. If the QP is infeasible the
+controller returns the safe stop ``q_dot = 0`` (it satisfies every keep-out row whose
+distance is still >= its safe value, every damper and every velocity limit) with status
+``"infeasible-safe-stop"``; if the solver fails or returns rows violated by more than
+:data:`~labkit.control.qp.FEASIBILITY_TOL`, ``q_dot = 0`` with ``"solver-failed"``.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from labkit.control.distances import axis_alignment, point_line_distance, point_plane_distance
+from labkit.control.geometry import Cylinder, Plane, Region
+from labkit.control.qp import BACKENDS, QP, make_backend
+from labkit.control.vfi import cylinder_stack, joint_box, keep_out, plane_stack, semi_cylinder_rows
+from labkit.errors import ControlError
+
+STATUSES = ("optimal", "infeasible-safe-stop", "solver-failed")
+
+
+@dataclass(frozen=True, eq=False)
+class Goal:
+    """What one motion (MOVE or HOLD, §3.2) aims at, in world coordinates (m).
+
+    ``region`` is the target box (its lateral planes become keep-in rows); ``height`` the
+    target end-effector height (default: the region's centre z); ``keep_out`` the planes
+    the end effector must stay on the positive side of; ``cylinders`` one semi-infinite
+    cylinder per non-manipulated object.
+    """
+
+    region: Region
+    height: float | None = None
+    keep_out: tuple = ()
+    cylinders: tuple = ()
+
+    def __post_init__(self):
+        if not isinstance(self.region, Region):
+            raise ControlError(f"Goal.region must be a Region, got {type(self.region).__name__}")
+        object.__setattr__(self, "height", float(self.region.centre[2] if self.height is None else self.height))
+        object.__setattr__(self, "keep_out", tuple(self.keep_out))
+        object.__setattr__(self, "cylinders", tuple(self.cylinders))
+        for plane in self.keep_out:
+            if not isinstance(plane, Plane):
+                raise ControlError(f"Goal.keep_out holds a {type(plane).__name__}, expected Plane")
+        for cyl in self.cylinders:
+            if not isinstance(cyl, Cylinder):
+                raise ControlError(f"Goal.cylinders holds a {type(cyl).__name__}, expected Cylinder")
+
+    def row_names(self) -> tuple:
+        """Names of the VFI rows in order: region faces, keep-out planes, cylinder sides, tops."""
+        return (tuple(p.name for p in self.region.lateral_planes()) + tuple(p.name for p in self.keep_out)
+                + tuple(f"{c.name}:side" for c in self.cylinders) + tuple(f"{c.name}:top" for c in self.cylinders))
+
+
+@dataclass(frozen=True, eq=False)
+class StepResult:
+    """One control step's command and everything worth logging.
+
+    ``qdot`` (n,) rad/s, zeros unless ``status == "optimal"``; ``status`` one of
+    :data:`STATUSES`; ``detail`` the solver's own words; ``task_error`` x_tilde (m);
+    ``down_error`` angle of the tool z axis from straight down (rad); ``position`` of the
+    end effector (m). Per VFI row (names in ``names``): ``clearance`` (m: ``d - d_safe``
+    for planes, ``sqrt(D) - R`` for cylinder sides, ``d_top`` for tops; negative means the
+    row's safe value is not met), ``on`` (False for a switched-off cylinder row),
+    ``residual = w - W qdot`` (>= 0 when the row holds) and ``active`` (on and tight to
+    1e-6). ``qp`` holds the problem solved; ``seconds`` the solver's wall time.
+    """
+
+    qdot: np.ndarray
+    status: str
+    detail: str
+    task_error: float
+    down_error: float
+    position: np.ndarray
+    names: tuple
+    clearance: np.ndarray
+    on: np.ndarray
+    residual: np.ndarray
+    active: np.ndarray
+    qp: QP
+    seconds: float
+
+    @property
+    def ok(self) -> bool:
+        """True when the command is the QP's optimum (not a safe stop)."""
+        return self.status == "optimal"
+
+
+@dataclass(frozen=True, eq=False)
+class _GoalArrays:
+    """A goal's primitives stacked into arrays once, for the vectorised row assembly."""
+
+    normals: np.ndarray   # (p, 3) region faces then keep-out planes
+    offsets: np.ndarray   # (p,)
+    floors: np.ndarray    # (p,) lower bound on w: -max_approach for region faces, -inf otherwise
+    cylinders: tuple      # (points, directions, R2, top normals, top offsets)
+    names: tuple
+
+    @classmethod
+    def of(cls, goal: Goal, max_approach: float) -> "_GoalArrays":
+        planes = goal.region.lateral_planes() + goal.keep_out
+        normals, offsets = plane_stack(planes)
+        floors = np.r_[np.full(4, -max_approach), np.full(len(goal.keep_out), -np.inf)]
+        return cls(normals, offsets, floors, cylinder_stack(goal.cylinders), goal.row_names())
+
+
+class Controller:
+    """Eq. (2) for one arm with one backend; call :meth:`step` every control period.
+
+    Parameters
+    ----------
+    arm : SerialArm — its ``tool`` frame is the controlled point (origin) and gripper (z axis).
+    eta : float — VFI and task gain (1/s).  lam : float — damping lambda.
+    d_safe : float — safe distance to every plane (m).
+    backend : "osqp" (fast, default) or "cvxpy" (the teaching form).
+    point_down : bool — add the gripper-down term (see the module docstring); ``w_down`` its weight.
+    eta_joint : float — gain of the joint dampers (default ``eta``).
+    max_approach : float — largest approach speed a violated region row demands (m/s).
+    """
+
+    def __init__(self, arm, eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, *,
+                 backend: str = "osqp", point_down: bool = True, w_down: float = 1.0,
+                 eta_joint: float | None = None, max_approach: float = 0.15):
+        if not (eta > 0 and lam >= 0 and d_safe >= 0 and max_approach > 0 and w_down >= 0):
+            raise ControlError(f"need eta > 0, lam >= 0, d_safe >= 0, max_approach > 0, w_down >= 0; "
+                               f"got eta={eta}, lam={lam}, d_safe={d_safe}, max_approach={max_approach}, w_down={w_down}")
+        self.arm, self.eta, self.lam, self.d_safe = arm, float(eta), float(lam), float(d_safe)
+        self.backend, self.point_down, self.w_down = backend, bool(point_down), float(w_down)
+        self.eta_joint = self.eta if eta_joint is None else float(eta_joint)
+        self.max_approach = float(max_approach)
+        if backend not in BACKENDS:
+            raise ControlError(f"unknown QP backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+        self._solvers = {}
+        self._goal, self._arrays = None, None
+
+    # ------------------------------------------------------------------ assembly
+    def _arrays_of(self, goal: Goal) -> _GoalArrays:
+        if goal is not self._goal:
+            if not isinstance(goal, Goal):
+                raise ControlError(f"step() needs a Goal, got {type(goal).__name__}")
+            half = goal.region.extents[:2] / 2
+            if np.any(half <= self.d_safe):
+                raise ControlError(f"region {goal.region.name!r} is too small for d_safe={self.d_safe} m: "
+                                   f"half extents {half.tolist()} must exceed it")
+            self._goal, self._arrays = goal, _GoalArrays.of(goal, self.max_approach)
+        return self._arrays
+
+    def assemble(self, q, goal: Goal, kinematics=None):
+        """The QP of one step and its log data, from ``arm.kinematics(q)`` (or a given one).
+
+        Returns ``(qp, info)`` with ``info = (task_error, down_error, position, clearance, on)``.
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.arm.n,) or not np.all(np.isfinite(q)):
+            raise ControlError(f"q must be {self.arm.n} finite joint angles, got {q!r}")
+        arrays = self._arrays_of(goal)
+        pose, jac = self.arm.kinematics(q) if kinematics is None else kinematics
+        p, J_t, eta = pose[:3, 3], jac[:3], self.eta
+        # Planes (eq. 3): region faces (capped demand) and keep-out planes.
+        d, J_d = point_plane_distance(p, J_t, arrays.normals, arrays.offsets)
+        W_planes, w_planes = keep_out(d, J_d, self.d_safe, eta)
+        blocks_W, blocks_w, clearance = [W_planes], [np.maximum(w_planes, arrays.floors)], [d - self.d_safe]
+        on = [np.ones(len(d), dtype=bool)]
+        if len(arrays.names) > len(d):  # cylinders (eq. 4-6)
+            points, directions, R2, top_normals, top_offsets = arrays.cylinders
+            D, J_D = point_line_distance(p, J_t, points, directions)
+            d_top, J_top = point_plane_distance(p, J_t, top_normals, top_offsets)
+            W_cyl, w_cyl = semi_cylinder_rows(D, J_D, R2, d_top, J_top, eta)
+            blocks_W.append(W_cyl)
+            blocks_w.append(w_cyl)
+            clearance.append(np.r_[np.sqrt(D) - np.sqrt(R2), d_top])
+            on.append(np.r_[d_top < 0.0, D < R2])
+        # Task (eq. 2, §3.3) and the gripper-down term.
+        x_tilde = p[2] - goal.height
+        A, b = J_t[2:3], np.array([eta * x_tilde])
+        e_down = axis_alignment(pose[:3, :3], jac[3:])
+        if self.point_down:
+            s = np.sqrt(self.w_down)
+            A, b = np.vstack([A, s * e_down[1]]), np.r_[b, s * eta * e_down[0]]
+        lower, upper = joint_box(self.arm, q, self.eta_joint)
+        qp = QP(A, b, self.lam, np.vstack(blocks_W), np.concatenate(blocks_w), lower, upper)
+        cos_down = np.clip(-pose[2, 2], -1.0, 1.0)
+        return qp, (float(x_tilde), float(np.arccos(cos_down)), p.copy(), np.concatenate(clearance), np.concatenate(on))
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, qp: QP):
+        """Solve ``qp`` on this controller's backend (one compiled solver per problem shape)."""
+        shape = (qp.A.shape[1], qp.A.shape[0], qp.W.shape[0])
+        solver = self._solvers.get(shape)
+        if solver is None:
+            solver = self._solvers[shape] = make_backend(self.backend, *shape)
+        return solver.solve(qp)
+
+    def step(self, q, goal: Goal) -> StepResult:
+        """One control step: kinematics, rows, QP; a safe stop on infeasible or failed solves."""
+        qp, (x_tilde, down, p, clearance, on) = self.assemble(q, goal)
+        sol = self.solve(qp)
+        if sol.status == "optimal":
+            qdot, status = sol.x, "optimal"
+        else:
+            qdot = np.zeros(self.arm.n)
+            status = "infeasible-safe-stop" if sol.status == "infeasible" else "solver-failed"
+        residual = qp.w - qp.W @ qdot
+        return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._arrays.names, clearance, on,
+                          residual, on & (residual <= 1e-6), qp, sol.seconds)
+
+
+def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float = 0.01, until=None):
+    """Integrate ``q <- q + dt * qdot`` (zero-order hold, no simulator) from ``q0``.
+
+    ``until(result) -> bool`` may stop the run early. Returns a dict of arrays over the
+    steps: ``t``, ``q``, ``qdot``, ``position``, ``task_error``, ``down_error``,
+    ``clearance`` (steps, rows), ``active``, ``on``, ``status`` (list) and ``names``.
+    """
+    q = np.array(q0, dtype=float)
+    log = {key: [] for key in ("t", "q", "qdot", "position", "task_error", "down_error",
+                               "clearance", "active", "on", "status")}
+    t0 = time.perf_counter()
+    for k in range(int(round(duration / dt))):
+        r = controller.step(q, goal)
+        for key, value in (("t", k * dt), ("q", q.copy()), ("qdot", r.qdot), ("position", r.position),
+                           ("task_error", r.task_error), ("down_error", r.down_error),
+                           ("clearance", r.clearance), ("active", r.active), ("on", r.on), ("status", r.status)):
+            log[key].append(value)
+        q = q + dt * r.qdot
+        if until is not None and until(r):
+            break
+    out = {key: (value if key == "status" else np.array(value)) for key, value in log.items()}
+    out["names"], out["dt"], out["wall"] = goal.row_names(), dt, time.perf_counter() - t0
+    return out

@@ -1,0 +1,193 @@
+"""The quadratic program of eq. (2) and its two backends, cvxpy (teaching) and OSQP (fast).
+
+    minimise    |A x + b|^2 + lam |x|^2
+    subject to  W x <= w,   lower <= x <= upper
+
+``A``/``b`` stack the task terms (eq. 2 has ``A = J``, ``b = eta x_tilde``). Both
+backends solve the same :class:`QP` and return a :class:`Solution` whose ``status`` is
+``"optimal"``, ``"infeasible"`` or ``"failed"``; ``x`` is ``None`` unless optimal.
+
+- :class:`CvxpyQP` states the problem once with cvxpy parameters (DPP), so cvxpy
+  compiles it on the first solve only; it is solved by Clarabel (interior point).
+- :class:`OsqpQP` calls OSQP directly: a fixed sparsity pattern (dense ``W``, identity
+  for the box) set up once, then ``update(Px=, q=, Ax=, l=, u=)`` and a warm-started
+  solve with ``eps = 1e-6`` and polishing.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from labkit.errors import ControlError
+
+#: A returned x may violate a row by at most this much (rad/s units of the row) to count as optimal.
+FEASIBILITY_TOL = 1e-5
+
+
+@dataclass(frozen=True, eq=False)
+class QP:
+    """Data of eq. (2): task ``A`` (k, n), ``b`` (k,), damping ``lam``, rows ``W`` (m, n),
+    ``w`` (m,), bounds ``lower``/``upper`` (n,)."""
+
+    A: np.ndarray
+    b: np.ndarray
+    lam: float
+    W: np.ndarray
+    w: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def violation(self, x) -> float:
+        """Largest violation of any row or bound by ``x`` (0 when feasible)."""
+        rows = self.W @ x - self.w if len(self.w) else np.zeros(1)
+        return float(max(rows.max(), (self.lower - x).max(), (x - self.upper).max(), 0.0))
+
+    def objective(self, x) -> float:
+        """The cost ``|A x + b|^2 + lam |x|^2``."""
+        r = self.A @ x + self.b
+        return float(r @ r + self.lam * x @ x)
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """A backend's answer: ``x`` (None unless optimal), ``status``, solver ``detail``, wall ``seconds``."""
+
+    x: np.ndarray | None
+    status: str
+    detail: str
+    seconds: float
+
+
+def _accept(qp: QP, x, detail: str, t0: float) -> Solution:
+    """Optimal if ``x`` is finite and feasible to :data:`FEASIBILITY_TOL`; clipped into the box."""
+    if x is None or not np.all(np.isfinite(x)):
+        return Solution(None, "failed", f"{detail}: no finite solution", time.perf_counter() - t0)
+    x = np.clip(x, qp.lower, qp.upper)
+    worst = qp.violation(x)
+    if worst > FEASIBILITY_TOL:
+        return Solution(None, "failed", f"{detail}: rows violated by {worst:.2e}", time.perf_counter() - t0)
+    return Solution(x, "optimal", detail, time.perf_counter() - t0)
+
+
+class CvxpyQP:
+    """Eq. (2) in cvxpy with parameters, compiled once per shape (n, k, m)."""
+
+    name = "cvxpy"
+
+    def __init__(self, n: int, k: int, m: int, solver: str = "CLARABEL"):
+        import cvxpy as cp
+
+        self._cp, self.shape, self.solver = cp, (n, k, m), solver
+        self.x = cp.Variable(n, name="qdot")
+        self.A, self.b = cp.Parameter((k, n), name="A"), cp.Parameter(k, name="b")
+        self.lam = cp.Parameter(nonneg=True, name="lam")
+        self.lower, self.upper = cp.Parameter(n, name="lower"), cp.Parameter(n, name="upper")
+        cost = cp.sum_squares(self.A @ self.x + self.b) + self.lam * cp.sum_squares(self.x)
+        constraints = [self.x >= self.lower, self.x <= self.upper]
+        if m:
+            self.W, self.w = cp.Parameter((m, n), name="W"), cp.Parameter(m, name="w")
+            constraints.append(self.W @ self.x <= self.w)
+        self.problem = cp.Problem(cp.Minimize(cost), constraints)
+        assert self.problem.is_dpp()
+
+    def solve(self, qp: QP) -> Solution:
+        """Set the parameters and solve; statuses mapped to optimal / infeasible / failed."""
+        cp, t0 = self._cp, time.perf_counter()
+        self.A.value, self.b.value, self.lam.value = qp.A, qp.b, qp.lam
+        self.lower.value, self.upper.value = qp.lower, qp.upper
+        if self.shape[2]:
+            self.W.value, self.w.value = qp.W, qp.w
+        try:
+            self.problem.solve(solver=self.solver)
+        except cp.SolverError as exc:
+            return Solution(None, "failed", f"cvxpy: {exc}", time.perf_counter() - t0)
+        status = self.problem.status
+        if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+            return Solution(None, "infeasible", f"cvxpy/{self.solver}: {status}", time.perf_counter() - t0)
+        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+            return Solution(None, "failed", f"cvxpy/{self.solver}: {status}", time.perf_counter() - t0)
+        return _accept(qp, self.x.value, f"cvxpy/{self.solver}: {status}", t0)
+
+
+class OsqpQP:
+    """Eq. (2) on OSQP directly: fixed sparsity, in-place updates, warm start, polishing."""
+
+    name = "osqp"
+
+    def __init__(self, n: int, k: int, m: int, eps: float = 1e-6, max_iter: int = 10000):
+        import osqp
+        import scipy.sparse as sp
+
+        self._osqp, self.shape = osqp, (n, k, m)
+        # P: upper triangle of the dense n x n Hessian, column by column (CSC order).
+        self._triu = tuple(np.array(ix) for ix in zip(*[(i, j) for j in range(n) for i in range(j + 1)]))
+        P = sp.csc_matrix((np.ones(len(self._triu[0])), (self._triu[0], self._triu[1])), shape=(n, n))
+        # A = [W; I]: column j holds W[:, j] (rows 0..m-1) then the box row m + j.
+        rows = np.concatenate([np.r_[np.arange(m), m + j] for j in range(n)])
+        indptr = np.arange(0, (m + 1) * n + 1, m + 1)
+        A = sp.csc_matrix((np.ones(len(rows)), rows, indptr), shape=(m + n, n))
+        self._ax = np.ones((n, m + 1))  # Ax in CSC order: row j = column j of A
+        self._l = np.full(m + n, -np.inf)
+        self._u = np.zeros(m + n)
+        self._diag = np.arange(n)
+        self.solver = osqp.OSQP()
+        self.solver.setup(P, np.zeros(n), A, self._l, np.ones(m + n), verbose=False,
+                          eps_abs=eps, eps_rel=eps, polishing=True, warm_starting=True,
+                          max_iter=max_iter)
+        self._solved = int(osqp.SolverStatus.OSQP_SOLVED)
+        self._infeasible = {int(osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE),
+                            int(osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE)}
+
+    def solve(self, qp: QP) -> Solution:
+        """Update P, q, A, l, u in place and solve from the previous solution."""
+        t0 = time.perf_counter()
+        H = qp.A.T @ qp.A
+        H[self._diag, self._diag] += qp.lam
+        m = self.shape[2]
+        self._ax[:, :m] = qp.W.T
+        self._l[m:], self._u[:m], self._u[m:] = qp.lower, qp.w, qp.upper
+        self.solver.update(Px=H[self._triu], q=qp.A.T @ qp.b, Ax=self._ax.ravel(), l=self._l, u=self._u)
+        result = self.solver.solve()
+        status = int(result.info.status_val)
+        detail = f"osqp: {result.info.status} ({result.info.iter} iterations)"
+        if status in self._infeasible:
+            return Solution(None, "infeasible", detail, time.perf_counter() - t0)
+        if status != self._solved:
+            return Solution(None, "failed", detail, time.perf_counter() - t0)
+        return _accept(qp, result.x, detail, t0)
+
+
+BACKENDS = {"cvxpy": CvxpyQP, "osqp": OsqpQP}
+
+
+def make_backend(name: str, n: int, k: int, m: int):
+    """A backend instance for ``n`` variables, ``k`` task rows and ``m`` VFI rows."""
+    if name not in BACKENDS:
+        raise ControlError(f"unknown QP backend {name!r}; choose one of {', '.join(BACKENDS)}")
+    return BACKENDS[name](n, k, m)
+
+
+def solve_eq2(J, x_tilde, W, w, eta, lam, lower=None, upper=None):
+    """Eq. (2) once, in cvxpy: ``argmin |J q_dot + eta x_tilde|^2 + lam |q_dot|^2`` s.t. ``W q_dot <= w``.
+
+    Plain arrays in (``J`` (k, n) or (n,), ``x_tilde`` (k,) or float, ``W`` (m, n), ``w``
+    (m,), optional bounds (n,)); returns ``q_dot`` (n,). Raises :class:`ControlError` if
+    the problem is infeasible or the solver fails.
+
+    >>> solve_eq2([[1.0, 0.0]], [0.5], [[1.0, 0.0]], [-0.6], eta=1.0, lam=0.01).round(4) + 0.0
+    array([-0.6,  0. ])
+    """
+    J = np.atleast_2d(np.asarray(J, dtype=float))
+    n = J.shape[1]
+    W = np.asarray(W, dtype=float).reshape(-1, n)
+    big = np.full(n, 1e6)
+    qp = QP(J, eta * np.atleast_1d(np.asarray(x_tilde, dtype=float)), float(lam), W,
+            np.asarray(w, dtype=float).reshape(-1),
+            -big if lower is None else np.asarray(lower, dtype=float),
+            big if upper is None else np.asarray(upper, dtype=float))
+    sol = CvxpyQP(n, J.shape[0], W.shape[0]).solve(qp)
+    if sol.status != "optimal":
+        raise ControlError(f"eq. (2) has no solution: {sol.status} ({sol.detail})")
+    return sol.x
