@@ -81,7 +81,7 @@ class Plane:
         if norm < 1e-12:
             raise ControlError(f"{self.name}: normal must not be the zero vector")
         object.__setattr__(self, "normal", _vector(raw / norm, f"{self.name}: normal"))
-        object.__setattr__(self, "offset", float(self.offset) / norm)
+        object.__setattr__(self, "offset", float(self.offset / norm))
 
     @classmethod
     def through(cls, point, normal, name: str = "plane") -> "Plane":
