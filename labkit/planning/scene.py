@@ -448,3 +448,43 @@ def load_scene(path=None) -> Scene:
     except OSError as exc:
         raise SceneError(f"cannot read scene file {str(path)!r}: {exc.strerror}") from None
     return parse_scene(text, str(path))
+
+
+def make_scene(n_objects: int, n_locations: int, labels=None, tasks=None, initial=None,
+               name: str = "synthetic") -> Scene:
+    """A synthetic scene for experiments: the paper's table and robot, ``n_locations``
+    regions on an arc in front of the robot, ``n_objects`` cubes ``o0, o1, ...``.
+
+    ``labels`` (one per location; default ``l0, l1, ...``, each location its own label),
+    ``initial`` (object → location; default ``o_i`` in ``loc{i}``) and ``tasks``
+    (name → formula) are optional. The result is checked like a scene file.
+
+    >>> s = make_scene(2, 3, labels=["a", "a", "b"], tasks={"t": "E o0@b"})
+    >>> s.location_names, s.labels, s.arrangement0
+    (('loc0', 'loc1', 'loc2'), ('a', 'b'), ('loc0', 'loc1'))
+    """
+    if not 0 < n_objects <= n_locations:
+        raise SceneError(f"need 0 < n_objects <= n_locations, got {n_objects} and {n_locations}")
+    if not 1 <= n_locations <= 16:
+        raise SceneError(f"make_scene places 1 to 16 regions, got {n_locations}")
+    labels = list(labels) if labels is not None else [f"l{i}" for i in range(n_locations)]
+    if len(labels) != n_locations:
+        raise SceneError(f"labels: expected {n_locations} labels, got {len(labels)}")
+    initial = dict(initial) if initial is not None else {f"o{i}": f"loc{i}" for i in range(n_objects)}
+    radius = 0.56                 # axis-aligned squares on the arc: side <= chord / sqrt(2)
+    side = min(0.12, 0.7 * 2 * radius * math.sin(math.pi / (2 * max(n_locations, 2))))
+    lines = [f'name = "{name}"', "[table]", "centre = [0.0, 0.0, 0.375]", "size = [1.6, 1.0, 0.75]",
+             "[robot]", "base = [0.0, 0.30, 0.75]", f"yaw = {-math.pi / 2}", "reach = 0.91",
+             "shoulder_height = 0.2755", "gripper_opening = 0.085", "[inter]",
+             "position = [0.0, -0.02, 1.05]"]
+    for i in range(n_locations):
+        angle = math.pi * (i + 0.5) / n_locations          # a half circle in front (-y)
+        x, y = -radius * math.cos(angle), 0.30 - radius * math.sin(angle)
+        lines += ["[[locations]]", f'name = "loc{i}"', f'label = "{labels[i]}"',
+                  f"centre = [{x:.4f}, {y:.4f}]", f"size = [{side:.4f}, {side:.4f}, 0.25]"]
+    for i in range(n_objects):
+        lines += ["[[objects]]", f'name = "o{i}"', "size = [0.04, 0.04, 0.04]",
+                  f'at = "{initial.get(f"o{i}", "")}"']
+    lines.append("[tasks]")
+    lines += [f'{key} = "{text}"' for key, text in (tasks or {}).items()]
+    return parse_scene("\n".join(lines))

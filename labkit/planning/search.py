@@ -1,0 +1,90 @@
+"""Shortest accepting paths: Dijkstra and A* over an implicit graph (paper §3.2, "Dijkstra").
+
+:func:`best_first` only needs a start node, a successor function yielding
+``(node, edge_cost)`` pairs and a goal test; with a heuristic it is A*. It stops at
+the first goal node it takes off the queue and otherwise runs until the reachable graph
+is exhausted, so it always ends on a finite graph. The heuristic need only be
+admissible (never above the true remaining cost): a node whose cost improves is
+queued again, so an inconsistent heuristic still gives an optimal path.
+
+Examples
+--------
+>>> graph = {"a": [("b", 1), ("c", 4)], "b": [("c", 1), ("d", 5)], "c": [("d", 1)], "d": []}
+>>> r = best_first("a", lambda n: graph[n], lambda n: n == "d")
+>>> r.path, r.cost, r.found
+(('a', 'b', 'c', 'd'), 3, True)
+>>> best_first("d", lambda n: graph[n], lambda n: n == "a").found
+False
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """``path`` (tuple of nodes, ``None`` if no goal is reachable), its ``cost``, the number
+    of nodes ``expanded`` (taken off the queue) and ``generated`` (distinct nodes seen);
+    ``reached`` maps every generated node to its best known cost."""
+
+    path: tuple | None
+    cost: float | None
+    expanded: int
+    generated: int
+    reached: dict = field(repr=False, compare=False)
+
+    @property
+    def found(self) -> bool:
+        """True iff a goal node was reached."""
+        return self.path is not None
+
+
+def best_first(start, successors, is_goal, heuristic=None, max_nodes: int | None = None) -> SearchResult:
+    """Dijkstra (``heuristic=None``) or A* from ``start`` to the first goal node.
+
+    Parameters
+    ----------
+    start : hashable
+    successors : callable
+        ``node -> iterable of (node, cost >= 0)``.
+    is_goal : callable
+        ``node -> bool``.
+    heuristic : callable, optional
+        ``node -> float``, an admissible lower bound on the remaining cost.
+    max_nodes : int, optional
+        give up (``path=None``) after generating this many nodes.
+
+    Returns
+    -------
+    SearchResult
+    """
+    h = heuristic or (lambda node: 0)
+    g = {start: 0}
+    parent = {start: None}
+    tie = itertools.count()
+    queue = [(h(start), 0, next(tie), start)]          # (f, -g, tie, node): deeper first on ties
+    expanded = 0
+    push, pop = heapq.heappush, heapq.heappop
+    while queue:
+        _, neg, _, node = pop(queue)
+        cost = -neg
+        if cost > g[node]:
+            continue                                   # a stale queue entry
+        expanded += 1
+        if is_goal(node):
+            path = [node]
+            while parent[path[-1]] is not None:
+                path.append(parent[path[-1]])
+            return SearchResult(tuple(reversed(path)), cost, expanded, len(g), g)
+        for succ, step in successors(node):
+            new = cost + step
+            old = g.get(succ)
+            if old is None or new < old:
+                g[succ] = new
+                parent[succ] = node
+                push(queue, (new + h(succ), -new, next(tie), succ))
+        if max_nodes is not None and len(g) > max_nodes:
+            break
+    return SearchResult(None, None, expanded, len(g), g)
