@@ -1,0 +1,412 @@
+"""The hidden-check API: what ``tests/checks/*.py`` declare and how the grader reads it.
+
+A check module covers one notebook. It sets ``NOTEBOOK = "01_ltl_semantics.ipynb"`` and
+defines one :func:`exercise` per exercise cell of that notebook: a generator of
+:class:`Case` objects (the paper's examples, edge cases, randomised inputs drawn from
+the ``rng`` it is given, seeded from the exercise id so every run sends the same cases).
+
+Each case names the student's function (or top-level variable) and its arguments. The
+grader computes the expected value **in its own process** with labkit's reference
+(``reference=`` maps each graded name to ``"module:qualname"``) or takes the case's
+``expect=``; the sandbox only ever receives the arguments. The grader then compares
+what the student's function returned with ``compare(got, expected)``, a function that
+returns ``None`` when they agree and otherwise a message that describes ``got``
+without revealing ``expected``.
+
+Example check module::
+
+    from labkit.grading.checks import case, close, exercise
+
+    NOTEBOOK = "05_vfi_geometry.ipynb"
+
+    @exercise("05-plane", points=2, reference={"plane_distance": "labkit.control.geometry:plane_distance"})
+    def plane(rng):
+        yield case("on the plane", "plane_distance", [0, 0, 1.0], [0, 0, 1.0], [0, 0, 1.0])
+        for i in range(5):
+            p, n = rng.normal(size=3), rng.normal(size=3)
+            yield case(f"random #{i}", "plane_distance", p, n / (n @ n) ** 0.5, [0, 0, 0.0],
+                       compare=close(1e-9))
+
+The references named in ``reference=`` (and ``forbid=``) are replaced by tripwires in
+the sandbox while the student's cell and calls run, and the cell's source is scanned
+for imports of them: a graded function that merely calls labkit's reference earns no
+points for its exercise.
+"""
+from __future__ import annotations
+
+import ast
+import dataclasses
+import hashlib
+import importlib
+import importlib.util
+import math
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from labkit.errors import GradingError
+
+REFERENCE = type("Reference", (), {"__repr__": lambda self: "REFERENCE"})()
+"""``expect=REFERENCE`` (the default): the expected value is the reference's return value."""
+
+
+# --------------------------------------------------------------------------- comparing
+def describe(value, limit: int = 120) -> str:
+    """A short text for a value in feedback: type and a truncated repr."""
+    try:
+        import numpy as np
+
+        if isinstance(value, np.ndarray):
+            text = np.array2string(value, precision=4, threshold=12, max_line_width=limit)
+            return f"array of shape {value.shape}: {text}"[:limit]
+    except ImportError:  # pragma: no cover - numpy is a dependency
+        pass
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _is_seq(x) -> bool:
+    return isinstance(x, (list, tuple))
+
+
+def _diff(got, expected, close_to, path: str = "") -> str | None:
+    """Where ``got`` differs from ``expected`` (None if nowhere); never shows ``expected``."""
+    import numpy as np
+
+    at = f" at {path}" if path else ""
+    if isinstance(expected, bool) or isinstance(expected, np.bool_):
+        if not isinstance(got, (bool, np.bool_)):
+            return f"returned {describe(got)}{at}, which is not a bool"
+        return None if bool(got) == bool(expected) else f"returned {got!r}{at}, which is wrong"
+    if isinstance(expected, np.ndarray) or (close_to and isinstance(expected, (int, float)) and not isinstance(expected, bool)):
+        try:
+            g = np.asarray(got, dtype=float)
+            e = np.asarray(expected, dtype=float)
+        except (TypeError, ValueError):
+            return f"returned {describe(got)}{at}, which is not numeric"
+        if g.shape != e.shape:
+            return f"returned shape {g.shape}{at}, expected shape {e.shape}"
+        ok = np.allclose(g, e, rtol=close_to[1], atol=close_to[0], equal_nan=True) if close_to \
+            else np.array_equal(g, e, equal_nan=True)
+        if ok:
+            return None
+        if g.ndim == 0:
+            return f"returned {describe(got)}{at}, which is wrong"
+        bad = int(np.sum(~np.isclose(g, e, rtol=close_to[1], atol=close_to[0], equal_nan=True))) \
+            if close_to else int(np.sum(g != e))
+        return f"returned {describe(got)}{at}: {bad} of {e.size} entries are wrong"
+    if isinstance(expected, (set, frozenset)):
+        if not isinstance(got, (set, frozenset)):
+            return f"returned a {type(got).__name__}{at}, expected a set"
+        return None if set(got) == set(expected) else f"returned {describe(got)}{at}, which is not the right set"
+    if isinstance(expected, dict):
+        if not isinstance(got, dict):
+            return f"returned a {type(got).__name__}{at}, expected a dict"
+        if set(got) != set(expected):
+            missing, extra = len(set(expected) - set(got)), sorted(map(repr, set(got) - set(expected)))[:3]
+            return (f"returned a dict{at} with wrong keys ({missing} missing"
+                    + (f"; unexpected {', '.join(extra)}" if extra else "") + ")")
+        for k in expected:
+            msg = _diff(got[k], expected[k], close_to, f"{path}[{k!r}]")
+            if msg:
+                return msg
+        return None
+    if _is_seq(expected):
+        if not _is_seq(got) and not isinstance(got, np.ndarray):
+            return f"returned a {type(got).__name__}{at}, expected a {type(expected).__name__}"
+        if len(got) != len(expected):
+            return f"returned {len(got)} items{at}, expected {len(expected)}"
+        for i, (g, e) in enumerate(zip(got, expected)):
+            msg = _diff(g, e, close_to, f"{path}[{i}]")
+            if msg:
+                return msg
+        return None
+    if isinstance(expected, float) and isinstance(got, (int, float)) and not isinstance(got, bool):
+        return None if (got == expected or (math.isnan(got) and math.isnan(expected))) \
+            else f"returned {got!r}{at}, which is wrong"
+    try:
+        same = bool(got == expected) and type(got) is type(expected) or (
+            isinstance(got, (int, float)) and isinstance(expected, (int, float)) and got == expected)
+    except Exception:  # a comparison that raises (e.g. an array against a scalar)
+        same = False
+    return None if same else f"returned {describe(got)}{at}, which is wrong"
+
+
+def equal(got, expected) -> str | None:
+    """Exact equality, element by element: lists and tuples alike, sets as sets, dict
+    keys exactly, arrays entry by entry, a bool only by a bool.
+
+    >>> equal([1, (2, 3)], [1, [2, 3]]) is None
+    True
+    >>> equal(1, True)
+    'returned 1, which is not a bool'
+    """
+    return _diff(got, expected, None)
+
+
+def close(atol: float = 1e-9, rtol: float = 1e-7) -> Callable:
+    """A comparer like :func:`equal` whose numbers (and arrays) need only be close.
+
+    >>> close(1e-6)([0.1 + 0.2, 1.0], [0.3, 1.0]) is None
+    True
+    """
+    def compare(got, expected):
+        return _diff(got, expected, (atol, rtol))
+    compare.__name__ = f"close(atol={atol:g}, rtol={rtol:g})"
+    return compare
+
+
+def unordered(got, expected) -> str | None:
+    """Equal as multisets: a list in any order (items compared with :func:`equal`).
+
+    >>> unordered([3, 1, 2], (1, 2, 3)) is None
+    True
+    """
+    if not _is_seq(got):
+        return f"returned a {type(got).__name__}, expected a list"
+    if len(got) != len(expected):
+        return f"returned {len(got)} items, expected {len(expected)}"
+    left = list(expected)
+    for g in got:
+        for i, e in enumerate(left):
+            if equal(g, e) is None:
+                del left[i]
+                break
+        else:
+            return f"returned {describe(g)} among its items, which is wrong"
+    return None
+
+
+# --------------------------------------------------------------------------- declaring
+@dataclass(frozen=True)
+class Case:
+    """One hidden case: call ``fn(*args, **kwargs)`` (or read the variable ``var``) in
+    the sandbox and compare the result with ``expect`` (default: the reference's)."""
+
+    name: str
+    fn: str | None = None
+    var: str | None = None
+    args: tuple = ()
+    kwargs: dict = field(default_factory=dict)
+    expect: Any = REFERENCE
+    compare: Callable = equal
+    weight: float = 1.0
+
+    @property
+    def target(self) -> str:
+        """The graded name: the function called or the variable read."""
+        return self.fn if self.fn is not None else self.var
+
+
+def case(name: str, fn: str, *args, expect=REFERENCE, compare=None, weight: float = 1.0,
+         **kwargs) -> Case:
+    """A case that calls the student's function ``fn`` with ``args``/``kwargs``."""
+    return Case(name, fn=fn, args=tuple(args), kwargs=kwargs, expect=expect,
+                compare=compare or equal, weight=weight)
+
+
+def value(name: str, var: str, expect=REFERENCE, compare=None, weight: float = 1.0) -> Case:
+    """A case that reads the student's top-level variable ``var`` (an exercise whose
+    answer is a value); ``expect`` defaults to the value the reference names."""
+    return Case(name, var=var, expect=expect, compare=compare or equal, weight=weight)
+
+
+@dataclass(frozen=True)
+class Exercise:
+    """The hidden checks of one exercise cell (``id`` as in its cell metadata)."""
+
+    id: str
+    points: float
+    cases: Callable
+    reference: tuple = ()
+    forbid: tuple = ()
+    timeout: float | None = None
+    notebook: str = ""
+    module: str = ""
+
+    @property
+    def tripwires(self) -> tuple:
+        """Every labkit ``module:qualname`` the student's code may not call (a reference
+        outside labkit, e.g. ``builtins:sorted``, only computes expected values)."""
+        specs = [spec for _, spec in self.reference] + list(self.forbid)
+        return tuple(dict.fromkeys(s for s in specs if s.split(".")[0].split(":")[0] == "labkit"))
+
+
+def exercise(id: str, points: float, reference=None, forbid=(), timeout: float | None = None):
+    """Decorator: the generator ``fn(rng)`` of an exercise's cases becomes an :class:`Exercise`.
+
+    Parameters
+    ----------
+    id : the exercise id of the notebook cell, ``"NN-slug"``.
+    points : the exercise's points, shared by its cases in proportion to their weights.
+    reference : ``{"student_name": "module:qualname"}`` (or one ``"module:qualname"``
+        for an exercise with one name): labkit's reference for each graded name.
+    forbid : further ``"module:qualname"`` the student's code may not call.
+    timeout : seconds for this exercise (cell and every case), default the grader's.
+    """
+    if isinstance(reference, str):
+        reference = {None: reference}
+    refs = tuple((reference or {}).items())
+
+    def wrap(fn) -> Exercise:
+        return Exercise(id=id, points=float(points), cases=fn, reference=refs,
+                        forbid=tuple(forbid), timeout=timeout, module=fn.__module__)
+    return wrap
+
+
+# --------------------------------------------------------------------------- loading
+def resolve(spec: str):
+    """The object named by ``"module:qualname"``."""
+    module, _, qualname = spec.partition(":")
+    obj = importlib.import_module(module)
+    for part in qualname.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """An exercise ready to grade: its cases, what the sandbox is sent for each
+    (``calls``, wire-encoded) and the expected values, computed once in the grader."""
+
+    exercise: Exercise
+    cases: tuple
+    calls: tuple
+    expected: tuple
+
+    @property
+    def max_points(self) -> float:
+        return self.exercise.points
+
+
+@dataclass(frozen=True)
+class NotebookChecks:
+    """The prepared exercises of one notebook, in declaration order."""
+
+    notebook: str
+    exercises: tuple
+    path: Path
+
+
+def seed(exercise_id: str) -> int:
+    """The fixed seed of an exercise's random cases."""
+    return zlib.crc32(exercise_id.encode())
+
+
+def prepare(ex: Exercise) -> Prepared:
+    """Draw the cases of ``ex`` and compute every expected value with its reference."""
+    import numpy as np
+
+    from labkit.grading import wire
+
+    refs = {name: spec for name, spec in ex.reference}
+    cases, calls, expected = [], [], []
+    for c in ex.cases(np.random.default_rng(seed(ex.id))):
+        if not isinstance(c, Case):
+            raise GradingError(f"{ex.module}: exercise {ex.id} yielded {c!r}, not a Case")
+        where = f"{ex.module}: exercise {ex.id}: case {c.name!r}"
+        try:
+            args, kwargs = wire.loads(wire.dumps(c.args)), wire.loads(wire.dumps(c.kwargs))
+        except (TypeError, ValueError) as exc:
+            raise GradingError(f"{where}: arguments cannot be sent to the sandbox ({exc})") from None
+        if c.expect is REFERENCE:
+            spec = refs.get(c.target, refs.get(None))
+            if spec is None:
+                raise GradingError(f"{where}: no expect= and no reference for {c.target!r}")
+            try:
+                ref = resolve(spec)
+                want = ref(*args, **kwargs) if c.fn is not None else (ref() if callable(ref) else ref)
+            except Exception as exc:
+                raise GradingError(f"{where}: the reference {spec} raised {type(exc).__name__}: {exc}") from exc
+        else:
+            want = c.expect
+        cases.append(c)
+        calls.append({"fn": c.fn, "var": c.var, "args": wire.encode(tuple(c.args)),
+                      "kwargs": wire.encode(dict(c.kwargs))})
+        expected.append(want)
+    if not cases:
+        raise GradingError(f"{ex.module}: exercise {ex.id} has no cases")
+    return Prepared(ex, tuple(cases), tuple(calls), tuple(expected))
+
+
+def digest(directory: Path) -> str:
+    """A hash of every check module's bytes (to notice a check edited during grading)."""
+    h = hashlib.sha256()
+    for path in sorted(Path(directory).glob("*.py")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def load(directory: Path) -> list[NotebookChecks]:
+    """Import every check module of ``directory`` and prepare its exercises.
+
+    Raises
+    ------
+    GradingError
+        No check module, a module without ``NOTEBOOK``, or an exercise id declared twice.
+    """
+    directory = Path(directory)
+    paths = sorted(p for p in directory.glob("*.py") if not p.name.startswith("_"))
+    if not paths:
+        raise GradingError(f"{directory}: no hidden-check modules (*.py)")
+    tag = hashlib.sha1(str(directory.resolve()).encode()).hexdigest()[:8]
+    suite, seen = [], {}
+    for path in paths:
+        spec = importlib.util.spec_from_file_location(f"labkit_checks_{tag}_{path.stem}", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        notebook = getattr(module, "NOTEBOOK", None)
+        if not isinstance(notebook, str):
+            raise GradingError(f"{path}: a check module needs NOTEBOOK = '<file>.ipynb'")
+        exercises = []
+        for obj in vars(module).values():
+            if isinstance(obj, Exercise):
+                if obj.id in seen:
+                    raise GradingError(f"{path}: exercise {obj.id} already declared in {seen[obj.id]}")
+                seen[obj.id] = path.name
+                ex = dataclasses.replace(obj, notebook=notebook, module=path.name)
+                exercises.append(prepare(ex))
+        suite.append(NotebookChecks(notebook, tuple(exercises), path))
+    return sorted(suite, key=lambda nc: nc.notebook)
+
+
+# --------------------------------------------------------------------------- scanning
+def reference_uses(source: str, tripwires) -> list[str]:
+    """The tripwired references that a cell's source imports or names through a labkit
+    module (``from labkit.x import ref``, ``labkit.x.ref``, ``alias.ref``).
+
+    >>> reference_uses("from labkit.robot.dh import dh_transform as t", ["labkit.robot.dh:dh_transform"])
+    ['labkit.robot.dh:dh_transform']
+    >>> reference_uses("def dh_transform(a, d, al, th):\\n    return 0", ["labkit.robot.dh:dh_transform"])
+    []
+    """
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return []
+    names = {}
+    for spec in tripwires:
+        qualname = spec.partition(":")[2]
+        if "." not in qualname:
+            names.setdefault(qualname, spec)
+    aliases, found = set(), []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.split(".")[0] == "labkit":
+                    aliases.add(a.asname or a.name.split(".")[0])
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "labkit":
+            for a in node.names:
+                if a.name in names:
+                    found.append(names[a.name])
+                elif a.name != "*":
+                    aliases.add(a.asname or a.name)  # maybe a submodule
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and node.attr in names:
+            root = node.value
+            while isinstance(root, ast.Attribute):
+                root = root.value
+            if isinstance(root, ast.Name) and root.id in aliases:
+                found.append(names[node.attr])
+    return list(dict.fromkeys(found))

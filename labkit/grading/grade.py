@@ -1,0 +1,320 @@
+"""Grade a folder of submissions against the hidden checks.
+
+What the grader executes: for every exercise the hidden checks declare, it finds the
+cell of the student's notebook whose metadata says ``{"labkit": {"exercise": id}}``
+(or, if the student lost that metadata, the last code cell that defines the graded
+names), and runs **only that cell**, alone, in a fresh sandboxed process
+(:mod:`labkit.grading.sandbox`); no other cell of the notebook runs. The process then
+calls the student's function on the inputs of every hidden case and sends the values
+back; the grader compares them, in its own process, with the values labkit's
+reference gave (computed once, before any student code runs).
+
+Scores: an exercise's points are shared by its cases in proportion to their weights. An
+exercise whose cell imports its labkit reference, or whose code calls it at run time
+(a tripwire), scores 0. A missing notebook, a missing cell, an error, a timeout, a
+crash or the memory limit cost only the cases they hit.
+"""
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from labkit.errors import GradingError
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per-exercise wall time (s), per-notebook wall time (s), memory (MiB) and the size
+    cap (MiB) of any file the student's code writes, stdout and stderr included."""
+
+    exercise_s: float = 60.0
+    notebook_s: float = 300.0
+    memory_mb: int = 2048
+    output_mb: int = 8
+
+
+@dataclass(frozen=True)
+class CaseResult:
+    """One hidden case as the student sees it: passed, or why not (``detail``: the
+    last lines of an error)."""
+
+    name: str
+    passed: bool
+    message: str = ""
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class ExerciseResult:
+    """The score of one exercise of one student, with its cases and a general note."""
+
+    id: str
+    notebook: str
+    points: float
+    score: float
+    cases: tuple = ()
+    note: str = ""
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class StudentResult:
+    """All exercises of one student, in the order of the hidden checks."""
+
+    student: str
+    exercises: tuple = field(default_factory=tuple)
+
+    @property
+    def total(self) -> float:
+        return round(sum(e.score for e in self.exercises), 4)
+
+    @property
+    def max(self) -> float:
+        return round(sum(e.points for e in self.exercises), 4)
+
+
+def default_checks() -> Path:
+    """``$LABKIT_CHECKS``, else the ``tests/checks`` folder of the labkit checkout."""
+    if os.environ.get("LABKIT_CHECKS"):
+        return Path(os.environ["LABKIT_CHECKS"])
+    import labkit
+
+    return Path(labkit.__file__).resolve().parents[1] / "tests" / "checks"
+
+
+def last_lines(text: str, n: int = 6) -> str:
+    """The last ``n`` non-empty lines of an error text."""
+    return "\n".join([ln for ln in (text or "").splitlines() if ln.strip()][-n:])
+
+
+def find_notebook(folder: Path, name: str) -> Path | None:
+    """The student's copy of notebook ``name``: in the folder, else the shallowest below it."""
+    direct = folder / name
+    if direct.is_file():
+        return direct
+    found = sorted((p for p in folder.rglob(name) if p.is_file() and ".ipynb_checkpoints" not in p.parts),
+                   key=lambda p: (len(p.parts), str(p)))
+    return found[0] if found else None
+
+
+def _defines(source: str, names) -> bool:
+    import ast
+
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return False
+    defined = set()
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            defined.add(node.name)
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            for t in node.targets if isinstance(node, ast.Assign) else [node.target]:
+                if isinstance(t, ast.Name):
+                    defined.add(t.id)
+    return set(names) <= defined
+
+
+def exercise_cell(nb: dict, exercise_id: str, names) -> tuple[str | None, str]:
+    """The source of the student's cell for ``exercise_id`` and a note on how it was found."""
+    from labkit.grading.release import cell_source, exercise_of
+
+    code = [c for c in nb["cells"] if c.get("cell_type") == "code"]
+    for cell in code:
+        meta = exercise_of(cell)
+        if meta is not None and meta.get("exercise") == exercise_id:
+            return cell_source(cell), ""
+    for cell in reversed(code):
+        if names and _defines(cell_source(cell), names):
+            return cell_source(cell), (f"no cell has the metadata of exercise {exercise_id}; graded the "
+                                       f"last cell that defines {', '.join(sorted(names))}")
+    return None, f"no cell of exercise {exercise_id} (nor one defining {', '.join(sorted(names))})"
+
+
+def _zero(prep, message: str) -> ExerciseResult:
+    ex = prep.exercise
+    return ExerciseResult(ex.id, ex.notebook, ex.points, 0.0,
+                          tuple(CaseResult(c.name, False, message) for c in prep.cases), note=message)
+
+
+def judge(prep, run: dict, scanned=()) -> ExerciseResult:
+    """Score one exercise from what its sandbox sent back (see the module docstring)."""
+    from labkit.grading import wire
+
+    ex = prep.exercise
+    used = set(scanned) | set(run.get("cell_reference") or [])
+    results = []
+    for i, (c, want) in enumerate(zip(prep.cases, prep.expected)):
+        msg = run["cases"][i] if i < len(run["cases"]) else None
+        if msg is not None:
+            used |= set(msg.get("reference") or [])
+        if msg is not None and msg.get("reference"):
+            names = ", ".join(s.replace(":", ".") for s in msg["reference"])
+            results.append(CaseResult(c.name, False, f"calls labkit's reference {names}"))
+        elif run.get("cell") is False:
+            results.append(CaseResult(c.name, False, "the exercise cell raised an error",
+                                      last_lines(run.get("cell_error"))))
+        elif msg is None:
+            why = run.get("fate") or "no result came back"
+            results.append(CaseResult(c.name, False, why, last_lines(run.get("stderr"), 4)))
+        elif not msg.get("ok"):
+            error = str(msg.get("error", ""))
+            tail = last_lines(error)
+            if tail.splitlines()[-1:] and tail.splitlines()[-1].startswith("NotImplementedError"):
+                results.append(CaseResult(c.name, False, "not implemented yet (raises NotImplementedError)"))
+            else:
+                results.append(CaseResult(c.name, False, "raised an error", tail))
+        else:
+            try:
+                got = wire.decode(msg.get("value"))
+            except Exception as exc:  # a malformed value from the student's process
+                results.append(CaseResult(c.name, False, f"returned a value the grader cannot read ({exc})"))
+                continue
+            try:
+                verdict = c.compare(got, want)
+            except Exception as exc:
+                verdict = f"returned {type(got).__name__}, which cannot be compared ({type(exc).__name__}: {exc})"
+            results.append(CaseResult(c.name, verdict is None, verdict or ""))
+    seen = set()
+    for i, r in enumerate(results):  # an error repeated case after case is quoted once
+        if r.detail and r.detail in seen:
+            results[i] = CaseResult(r.name, False, r.message + " (the same as above)")
+        seen.add(r.detail)
+    weights = sum(c.weight for c in prep.cases)
+    score = ex.points * sum(c.weight for c, r in zip(prep.cases, results) if r.passed) / weights
+    note = ""
+    if used:
+        names = ", ".join(s.replace(":", ".") for s in sorted(used))
+        note = (f"uses labkit's reference implementation of this exercise ({names}); "
+                f"a solution that calls the reference earns no points")
+        score = 0.0
+    elif run.get("cell") is False:
+        note = "the exercise cell raised an error"
+    elif run.get("fate") and not run.get("done"):
+        note = run["fate"]
+    return ExerciseResult(ex.id, ex.notebook, ex.points, round(score, 4), tuple(results), note,
+                          run.get("seconds", 0.0))
+
+
+def grade_notebook(folder: Path, checks, limits: Limits, landlock: bool = True) -> list[ExerciseResult]:
+    """Grade the exercises of one notebook of one student's folder."""
+    from labkit.grading.checks import reference_uses
+    from labkit.grading.release import read_notebook
+    from labkit.grading.sandbox import run_exercise
+
+    path = find_notebook(folder, checks.notebook)
+    if path is None:
+        return [_zero(p, f"notebook {checks.notebook} is missing from the submission")
+                for p in checks.exercises]
+    try:
+        nb = read_notebook(path)
+    except GradingError as exc:
+        return [_zero(p, f"{checks.notebook} cannot be read: {str(exc).split(': ', 1)[-1]}")
+                for p in checks.exercises]
+    out, budget = [], limits.notebook_s
+    for prep in checks.exercises:
+        ex = prep.exercise
+        names = sorted({c.target for c in prep.cases})
+        source, note = exercise_cell(nb, ex.id, names)
+        if source is None:
+            out.append(_zero(prep, note))
+            continue
+        timeout = min(ex.timeout or limits.exercise_s, budget)
+        if timeout < 1.0:
+            out.append(_zero(prep, f"the notebook's time limit ({limits.notebook_s:g} s) was used up "
+                                   f"by earlier exercises"))
+            continue
+        run = run_exercise(source, prep.calls, exercise=ex.id, tripwires=ex.tripwires,
+                           folder=folder, timeout=timeout, memory_mb=limits.memory_mb,
+                           output_mb=limits.output_mb, landlock=landlock)
+        budget -= run["seconds"]
+        result = judge(prep, run, reference_uses(source, ex.tripwires))
+        if note:
+            from dataclasses import replace
+
+            result = replace(result, note=f"{note}. {result.note}".strip(". ") if result.note else note)
+        out.append(result)
+    return out
+
+
+def grade_student(folder: Path, suite, limits: Limits = Limits(), landlock: bool = True) -> StudentResult:
+    """Grade one student's folder against every notebook of the suite."""
+    exercises = []
+    for checks in suite:
+        exercises.extend(grade_notebook(folder, checks, limits, landlock))
+    return StudentResult(folder.name, tuple(exercises))
+
+
+def students(submissions: Path) -> list[Path]:
+    """The student folders of ``submissions`` (hidden folders skipped), sorted by name."""
+    submissions = Path(submissions)
+    if not submissions.is_dir():
+        raise GradingError(f"{submissions}: not a folder of submissions")
+    return sorted((p for p in submissions.iterdir() if p.is_dir() and not p.name.startswith((".", "_"))),
+                  key=lambda p: p.name)
+
+
+def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Path | None = None,
+          limits: Limits = Limits(), landlock: bool = True) -> dict:
+    """Grade every student folder of ``submissions``; write the reports into ``out``.
+
+    Parameters
+    ----------
+    submissions : a folder with one folder per student holding their notebooks.
+    out : where ``grades.csv``, ``feedback/<student>.md`` and ``<student>/results.json`` go.
+    jobs : students graded in parallel.
+    progress : show a progress bar over students (default: on a terminal).
+    checks : the hidden-check modules (default :func:`default_checks`).
+
+    Returns
+    -------
+    dict
+        ``totals`` (list of ``(student, total, max)``), ``exercises``, ``max``,
+        ``seconds`` (wall time), ``per_student_s``, ``landlock`` (ABI used, 0 if none),
+        ``warnings``.
+
+    Raises
+    ------
+    GradingError
+        No such folder, no student folder in it, or broken hidden checks.
+    """
+    from labkit.grading import checks as checks_api
+    from labkit.grading import report
+    from labkit.grading.sandbox import landlock_abi
+    from labkit.progress import bar
+
+    t0 = time.monotonic()
+    checks = Path(checks) if checks is not None else default_checks()
+    if not checks.is_dir():
+        raise GradingError(f"{checks}: no hidden checks there (set LABKIT_CHECKS to their folder)")
+    folders = students(submissions)
+    if not folders:
+        raise GradingError(f"{submissions}: no student folders in it")
+    if Path(out).resolve() in [f.resolve() for f in folders] or Path(out).resolve() == Path(submissions).resolve():
+        raise GradingError(f"{out}: the reports would be written into the submissions")
+    before = checks_api.digest(checks)
+    suite = checks_api.load(checks)
+    results = {}
+    with ThreadPoolExecutor(max_workers=max(1, int(jobs))) as pool:
+        futures = {pool.submit(grade_student, f, suite, limits, landlock): f.name for f in folders}
+        for fut in bar(as_completed(futures), total=len(futures), desc="grading", enabled=progress):
+            results[futures[fut]] = fut.result()
+    ordered = [results[f.name] for f in folders]
+    report.write_all(Path(out), ordered, suite)
+    warnings = []
+    if checks_api.digest(checks) != before:
+        warnings.append(f"the hidden checks in {checks} changed during grading; this run used the "
+                        f"versions loaded before any submission ran — inspect them before the next run")
+    seconds = time.monotonic() - t0
+    return {
+        "totals": [(r.student, r.total, r.max) for r in ordered],
+        "exercises": [p.exercise.id for nc in suite for p in nc.exercises],
+        "max": ordered[0].max,
+        "seconds": round(seconds, 3),
+        "per_student_s": round(seconds / len(ordered), 3),
+        "landlock": landlock_abi() if landlock else 0,
+        "warnings": warnings,
+    }

@@ -1,0 +1,109 @@
+"""Student release: the instructor notebooks with solutions and hidden tests taken out.
+
+For every cell: solution blocks become stubs and hidden-test blocks disappear (see
+:mod:`labkit.grading.markers`); a cell left empty by hidden tests is dropped; outputs
+and execution counts are cleared. Everything else (other cells, metadata, the exercise
+metadata the grader reads, notebook metadata) is kept as it was, and the file is written
+the way nbformat writes it, so releasing a released notebook gives the same bytes.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from labkit.errors import GradingError
+from labkit.grading.markers import blocks, student_source
+
+
+def read_notebook(path: Path) -> dict:
+    """The JSON of a notebook file; a GradingError if it is not a notebook."""
+    try:
+        nb = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise GradingError(f"{path}: not a readable notebook ({exc})") from None
+    if not isinstance(nb, dict) or not isinstance(nb.get("cells"), list):
+        raise GradingError(f"{path}: not a notebook (no 'cells' list)")
+    return nb
+
+
+def notebook_text(nb: dict) -> str:
+    """A notebook as nbformat writes it (sorted keys, one-space indent, final newline)."""
+    return json.dumps(nb, sort_keys=True, indent=1, ensure_ascii=False) + "\n"
+
+
+def cell_source(cell: dict) -> str:
+    """A cell's source as one string (nbformat stores a string or a list of lines)."""
+    src = cell.get("source", "")
+    return "".join(src) if isinstance(src, list) else src
+
+
+def exercise_of(cell: dict):
+    """The exercise metadata ``{"exercise", "points", "names"}`` of a cell, or None."""
+    meta = cell.get("metadata", {}).get("labkit", {})
+    return meta if isinstance(meta, dict) and "exercise" in meta else None
+
+
+def where(notebook: str, index: int, cell: dict) -> str:
+    """How an error names a cell: notebook, 0-based cell index and exercise id."""
+    ex = exercise_of(cell)
+    return f"{notebook}: cell {index}" + (f" (exercise {ex['exercise']})" if ex else "")
+
+
+def release_notebook(nb: dict, name: str = "notebook") -> dict:
+    """The student version of one notebook's JSON (the input is left unchanged).
+
+    Raises
+    ------
+    GradingError
+        A malformed marker, or an exercise cell without a solution block (its
+        solution would be released); the message names the notebook and the cell.
+    """
+    out = dict(nb)
+    cells = []
+    for i, cell in enumerate(nb["cells"]):
+        here = where(name, i, cell)
+        source = cell_source(cell)
+        found = blocks(source, here)
+        if exercise_of(cell) is not None and not any(b.kind == "solution" for b in found):
+            raise GradingError(f"{here}: an exercise cell without a '### BEGIN SOLUTION' block")
+        new = dict(cell)
+        if found:
+            text = student_source(source, here, markdown=cell.get("cell_type") == "markdown")
+            if not text.strip() and all(b.kind == "hidden" for b in found):
+                continue  # a hidden-tests cell
+            new["source"] = text.splitlines(keepends=True) if isinstance(cell.get("source"), list) else text
+        if new.get("cell_type") == "code":
+            new["outputs"], new["execution_count"] = [], None
+        cells.append(new)
+    out["cells"] = cells
+    return out
+
+
+def release(src: Path, dst: Path) -> list[Path]:
+    """Write the student version of every notebook of ``src`` (a folder or one .ipynb)
+    into the folder ``dst``; returns the written paths, sorted.
+
+    Raises
+    ------
+    GradingError
+        ``src`` holds no notebook, ``dst`` is ``src``'s own folder, or a notebook's
+        markers are malformed (nothing is written then).
+    """
+    src, dst = Path(src), Path(dst)
+    if src.is_dir():
+        paths = sorted(p for p in src.glob("*.ipynb") if p.is_file())
+    elif src.suffix == ".ipynb" and src.is_file():
+        paths = [src]
+    else:
+        raise GradingError(f"{src}: neither a notebook nor a folder")
+    if not paths:
+        raise GradingError(f"{src}: no .ipynb notebooks to release")
+    if dst.exists() and dst.resolve() == paths[0].parent.resolve():
+        raise GradingError(f"{dst}: the release would overwrite the instructor notebooks")
+    texts = {p.name: notebook_text(release_notebook(read_notebook(p), p.name)) for p in paths}
+    dst.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in texts.items():
+        (dst / name).write_text(text, encoding="utf-8")
+        written.append(dst / name)
+    return written
