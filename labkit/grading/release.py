@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from labkit.errors import GradingError
-from labkit.grading.markers import blocks, student_source
+from labkit.grading.markers import YOUR_CODE, blocks, student_source
 
 
 def read_notebook(path: Path) -> dict:
@@ -55,8 +55,9 @@ def release_notebook(nb: dict, name: str = "notebook") -> dict:
     Raises
     ------
     GradingError
-        A malformed marker, or an exercise cell without a solution block (its
-        solution would be released); the message names the notebook and the cell.
+        A malformed marker, or an exercise cell with neither a solution block nor a
+        ``# YOUR CODE HERE`` stub (its solution would be released); the message names
+        the notebook and the cell.
     """
     out = dict(nb)
     cells = []
@@ -64,8 +65,10 @@ def release_notebook(nb: dict, name: str = "notebook") -> dict:
         here = where(name, i, cell)
         source = cell_source(cell)
         found = blocks(source, here)
-        if exercise_of(cell) is not None and not any(b.kind == "solution" for b in found):
-            raise GradingError(f"{here}: an exercise cell without a '### BEGIN SOLUTION' block")
+        if (exercise_of(cell) is not None and not any(b.kind == "solution" for b in found)
+                and YOUR_CODE not in source):  # neither marked nor released already
+            raise GradingError(f"{here}: an exercise cell without a '### BEGIN SOLUTION' block "
+                               f"(its solution would be released)")
         new = dict(cell)
         if found:
             text = student_source(source, here, markdown=cell.get("cell_type") == "markdown")
