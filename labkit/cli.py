@@ -122,7 +122,13 @@ def _cmd_grade(args) -> int:
     else:
         for student, total, maximum in summary["totals"]:
             print(f"{student:<24} {total:>6g} / {maximum:g}")
-        print(f"wrote {Path(args.out) / 'grades.csv'}")
+        print(f"wrote {Path(args.out) / 'grades.csv'}, feedback/ and <student>/results.json "
+              f"({summary['seconds']:.1f} s)")
+    if not summary["landlock"]:
+        print("labkit: warning: no Landlock on this system: student code can write files "
+              "outside its sandbox folder", file=sys.stderr)
+    for warning in summary["warnings"]:
+        print(f"labkit: warning: {warning}", file=sys.stderr)
     return 0
 
 

@@ -1,0 +1,142 @@
+"""The course's own notebooks against their hidden checks (whatever notebooks exist):
+every exercise has checks, reference notebooks score full marks, released ones zero,
+and the exercise conventions the grader relies on hold."""
+import ast
+import builtins
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from labkit.grading import checks as checks_api
+from labkit.grading import grade, release
+from labkit.grading.release import cell_source, exercise_of, release_notebook
+
+ROOT = Path(__file__).resolve().parents[2]
+NOTEBOOKS = ROOT / "notebooks"
+CHECKS = ROOT / "tests" / "checks"
+
+
+def course_exercises() -> dict:
+    """notebook name -> {exercise id: metadata} for every notebook with exercise cells."""
+    found = {}
+    for path in sorted(NOTEBOOKS.glob("*.ipynb")):
+        nb = json.loads(path.read_text())
+        metas = [exercise_of(c) for c in nb["cells"]]
+        exercises = {m["exercise"]: m for m in metas if m}
+        if exercises:
+            found[path.name] = exercises
+    return found
+
+
+def declared() -> dict:
+    """notebook name -> {exercise id: Exercise} of the hidden-check modules (not prepared)."""
+    import importlib.util
+
+    out = {}
+    for path in sorted(CHECKS.glob("*.py")):
+        if path.name.startswith("_"):
+            continue
+        spec = importlib.util.spec_from_file_location(f"course_checks_{path.stem}", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        out.setdefault(module.NOTEBOOK, {}).update(
+            {v.id: v for v in vars(module).values() if isinstance(v, checks_api.Exercise)})
+    return out
+
+
+def test_every_exercise_of_the_course_has_hidden_checks_and_no_check_is_stale():
+    course, checks = course_exercises(), declared()
+    for notebook, exercises in course.items():
+        have = checks.get(notebook, {})
+        missing = sorted(set(exercises) - set(have))
+        assert not missing, f"{notebook}: exercises without hidden checks in tests/checks: {missing}"
+        for ex_id, meta in exercises.items():
+            assert float(meta.get("points", -1)) == have[ex_id].points, \
+                f"{notebook} {ex_id}: {meta.get('points')} points in the notebook, {have[ex_id].points} in the checks"
+    for notebook, exercises in checks.items():
+        stale = sorted(set(exercises) - set(course.get(notebook, {})))
+        assert not stale, f"tests/checks declares exercises that {notebook} does not have: {stale}"
+
+
+def _bound_names(tree) -> set:
+    bound = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name) and isinstance(node.ctx, (ast.Store, ast.Del)):
+            bound.add(node.id)
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            bound.add(node.name)
+        elif isinstance(node, ast.arg):
+            bound.add(node.arg)
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            bound |= {(a.asname or a.name).split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ExceptHandler) and node.name:
+            bound.add(node.name)
+    return bound
+
+
+@pytest.mark.parametrize("notebook", sorted(course_exercises()) or ["(no notebook has exercises yet)"])
+def test_exercise_cells_follow_the_conventions(notebook):
+    """Self-contained exercise cells; later cells never use the student's names; the
+    released notebook is valid Python everywhere."""
+    path = NOTEBOOKS / notebook
+    assert path.is_file(), "the course has no notebook with exercise cells yet"
+    nb = json.loads(path.read_text())
+    problems = []
+    for i, cell in enumerate(nb["cells"]):
+        meta = exercise_of(cell)
+        if cell.get("cell_type") != "code" or meta is None:
+            continue
+        tree = ast.parse(cell_source(cell))
+        free = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
+        free -= _bound_names(tree) | set(dir(builtins))
+        if free:
+            problems.append(f"cell {i} ({meta['exercise']}) uses names it does not define: {sorted(free)}")
+        names = set(meta.get("names", []))
+        for j in range(i + 1, len(nb["cells"])):
+            later = nb["cells"][j]
+            if later.get("cell_type") != "code" or "check" in later.get("metadata", {}).get("labkit", {}):
+                continue
+            t = ast.parse(cell_source(later))
+            if exercise_of(later) is None:
+                used = {n.id for n in ast.walk(t) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
+                if used & names:
+                    problems.append(f"cell {j} uses {sorted(used & names)}, the student's answer to "
+                                    f"{meta['exercise']} (later cells should use labkit's reference)")
+            names -= _bound_names(t)  # rebound (e.g. imported from labkit) from here on
+    released = release_notebook(nb, notebook)
+    for i, cell in enumerate(released["cells"]):
+        if cell.get("cell_type") == "code":
+            try:
+                compile(cell_source(cell), f"{notebook} cell {i}", "exec")
+            except SyntaxError as exc:
+                problems.append(f"released cell {i} is not valid Python: {exc}")
+    assert not problems, f"{notebook}: " + "; ".join(problems)
+
+
+@pytest.fixture(scope="module")
+def course_graded(tmp_path_factory):
+    course = course_exercises()
+    root = tmp_path_factory.mktemp("course")
+    subs, out = root / "submissions", root / "out"
+    (subs / "reference").mkdir(parents=True)
+    for name in course:
+        shutil.copy(NOTEBOOKS / name, subs / "reference" / name)
+    release(subs / "reference", subs / "released") if course else (subs / "released").mkdir()
+    summary = grade(subs, out, jobs=2, progress=False, checks=CHECKS) if course else None
+    return course, out, summary
+
+
+def test_reference_notebooks_score_full_marks_and_released_ones_zero(course_graded):
+    course, out, summary = course_graded
+    assert course, "the course has no notebook with exercise cells yet"
+    import csv
+
+    rows = {r["student"]: r for r in csv.DictReader((out / "grades.csv").open())}
+    ids = [ex_id for exercises in course.values() for ex_id in exercises]
+    feedback = (out / "feedback" / "reference.md").read_text()
+    for ex_id in ids:
+        meta = next(ex for exercises in course.values() for k, ex in exercises.items() if k == ex_id)
+        assert float(rows["reference"][ex_id]) == float(meta["points"]), f"{ex_id}:\n{feedback}"
+        assert float(rows["released"][ex_id]) == 0.0, ex_id
