@@ -177,9 +177,15 @@ def decode(data):
         fields = {k: decode(v) for k, v in data["fields"].items()}
         if cls is None or not dataclasses.is_dataclass(cls):
             return Opaque(data["__dataclass__"], repr(fields)[:MAX_REPR])
-        obj = object.__new__(cls)
-        for name, value in fields.items():  # no __init__/__post_init__: the value as it was
-            object.__setattr__(obj, name, value)
+        init = {f.name for f in dataclasses.fields(cls) if f.init}
+        try:  # through the constructor: validation, interning, derived attributes
+            obj = cls(**{k: v for k, v in fields.items() if k in init})
+        except Exception:  # a value the class refuses: rebuilt as sent, compared as such
+            obj = object.__new__(cls)
+            init = set()
+        for name, value in fields.items():
+            if name not in init:
+                object.__setattr__(obj, name, value)
         return obj
     if "__object__" in data:
         cls = _labkit_class(data["__object__"])

@@ -48,3 +48,14 @@ def test_foreign_objects_arrive_as_opaque_never_as_code():
     assert isinstance(back, wire.Opaque) and back.cls.endswith("Evil") and len(back.repr) == wire.MAX_REPR
     forged = '{"__dataclass__": "os:system", "fields": {}}'
     assert isinstance(wire.loads(forged), wire.Opaque)
+
+
+def test_formulas_and_dfas_round_trip_to_equal_values():
+    from labkit.ltl import parse, to_dfa
+
+    f = parse("E(pmh & psp & X E pmp)")
+    back = roundtrip(f)
+    assert back == f and str(back) == str(f)  # interned formulas: rebuilt through the constructor
+    d = roundtrip(to_dfa(f))
+    assert (d.n_states, d.n_edges, d.edges) == (3, 5, to_dfa(f).edges)
+    assert d.run([{"pmh", "psp"}, {"pmp"}]) == [0, 1, 2]
