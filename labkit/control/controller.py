@@ -32,8 +32,10 @@ The paper's task only fixes the height; a gripper that reaches the height tilted
 sideways cannot close around an object standing on the table, nor set one down upright.
 The yaw about the vertical stays free. Turn it off for the planar arm.
 
-**Failures:** ``result.qdot`` is never NaN and never stale. If the QP is infeasible the
-controller returns the safe stop ``q_dot = 0`` (it satisfies every keep-out row whose
+**Failures:** ``result.qdot`` is never NaN and never stale. If the QP is infeasible, the
+region rows (the only rows the robot is expected to violate: it starts outside the
+target region) are relaxed first (status ``"relaxed"``, see :meth:`Controller.step`).
+If it is still infeasible the controller returns the safe stop ``q_dot = 0`` (it satisfies every keep-out row whose
 distance is still >= its safe value, every damper and every velocity limit) with status
 ``"infeasible-safe-stop"``; if the solver fails or returns rows violated by more than
 :data:`~labkit.control.qp.FEASIBILITY_TOL`, ``q_dot = 0`` with ``"solver-failed"``.
@@ -51,7 +53,10 @@ from labkit.control.qp import BACKENDS, QP, make_backend
 from labkit.control.vfi import cylinder_stack, joint_box, keep_out, plane_stack, semi_cylinder_rows
 from labkit.errors import ControlError
 
-STATUSES = ("optimal", "infeasible-safe-stop", "solver-failed")
+STATUSES = ("optimal", "relaxed", "infeasible-safe-stop", "solver-failed")
+
+#: Fractions of ``max_approach`` tried, in order, for the region rows when eq. (2) is infeasible.
+RELAX = (0.25, 0.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,7 +97,7 @@ class Goal:
 class StepResult:
     """One control step's command and everything worth logging.
 
-    ``qdot`` (n,) rad/s, zeros unless ``status == "optimal"``; ``status`` one of
+    ``qdot`` (n,) rad/s, zeros on a safe stop; ``status`` one of
     :data:`STATUSES`; ``detail`` the solver's own words; ``task_error`` x_tilde (m);
     ``down_error`` angle of the tool z axis from straight down (rad); ``position`` of the
     end effector (m). Per VFI row (names in ``names``): ``clearance`` (m: ``d - d_safe``
@@ -119,7 +124,7 @@ class StepResult:
     @property
     def ok(self) -> bool:
         """True when the command is the QP's optimum (not a safe stop)."""
-        return self.status == "optimal"
+        return self.status in ("optimal", "relaxed")
 
 
 @dataclass(frozen=True, eq=False)
@@ -228,17 +233,36 @@ class Controller:
         return solver.solve(qp)
 
     def step(self, q, goal: Goal) -> StepResult:
-        """One control step: kinematics, rows, QP; a safe stop on infeasible or failed solves."""
+        """One control step: kinematics, rows, QP; a safe stop on infeasible or failed solves.
+
+        If eq. (2) is infeasible (or so nearly infeasible that the solver fails), the
+        demand of the violated region rows is relaxed along
+        :data:`RELAX` (fractions of ``max_approach``; the last, 0, only forbids receding
+        from the region) and the QP solved again: status ``"relaxed"``, a normal command.
+        Keep-out, cylinder and joint rows are never relaxed. If even that fails: ``q_dot =
+        0`` with ``"infeasible-safe-stop"`` (or ``"solver-failed"``).
+        """
         qp, (x_tilde, down, p, clearance, on) = self.assemble(q, goal)
-        sol = self.solve(qp)
+        sol, status, seconds = self.solve(qp), "optimal", 0.0
+        faces = slice(0, 4)  # the region rows come first
+        for fraction in RELAX if sol.status != "optimal" else ():
+            seconds += sol.seconds
+            w = qp.w.copy()
+            w[faces] = np.maximum(w[faces], -fraction * self.max_approach)
+            relaxed = QP(qp.A, qp.b, qp.lam, qp.W, w, qp.lower, qp.upper)
+            sol = self.solve(relaxed)
+            if sol.status == "optimal":
+                qp, status = relaxed, "relaxed"
+                break
         if sol.status == "optimal":
-            qdot, status = sol.x, "optimal"
+            qdot = sol.x
         else:
             qdot = np.zeros(self.arm.n)
             status = "infeasible-safe-stop" if sol.status == "infeasible" else "solver-failed"
+        seconds += sol.seconds
         residual = qp.w - qp.W @ qdot
         return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._arrays.names, clearance, on,
-                          residual, on & (residual <= 1e-6), qp, sol.seconds)
+                          residual, on & (residual <= 1e-6), qp, seconds)
 
 
 def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float = 0.01, until=None):

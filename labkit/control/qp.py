@@ -116,7 +116,7 @@ class OsqpQP:
 
     name = "osqp"
 
-    def __init__(self, n: int, k: int, m: int, eps: float = 1e-6, max_iter: int = 10000):
+    def __init__(self, n: int, k: int, m: int, eps: float = 1e-6, max_iter: int = 4000):
         import osqp
         import scipy.sparse as sp
 
@@ -145,10 +145,18 @@ class OsqpQP:
         t0 = time.perf_counter()
         H = qp.A.T @ qp.A
         H[self._diag, self._diag] += qp.lam
+        f = qp.A.T @ qp.b
+        if qp.lam > 0:
+            # If the unconstrained minimiser -H^-1 f satisfies every row it is the optimum
+            # (KKT with zero multipliers): no OSQP call. (This also avoids OSQP 1.x printing
+            # "Polishing not needed" on every solve without an active set, osqp issue #785.)
+            x = np.linalg.solve(H, -f)
+            if qp.violation(x) == 0.0:
+                return Solution(x, "optimal", "unconstrained minimiser feasible", time.perf_counter() - t0)
         m = self.shape[2]
         self._ax[:, :m] = qp.W.T
         self._l[m:], self._u[:m], self._u[m:] = qp.lower, qp.w, qp.upper
-        self.solver.update(Px=H[self._triu], q=qp.A.T @ qp.b, Ax=self._ax.ravel(), l=self._l, u=self._u)
+        self.solver.update(Px=H[self._triu], q=f, Ax=self._ax.ravel(), l=self._l, u=self._u)
         result = self.solver.solve()
         status = int(result.info.status_val)
         detail = f"osqp: {result.info.status} ({result.info.iter} iterations)"
