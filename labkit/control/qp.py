@@ -157,7 +157,7 @@ class OsqpQP:
         self._ax[:, :m] = qp.W.T
         self._l[m:], self._u[:m], self._u[m:] = qp.lower, qp.w, qp.upper
         self.solver.update(Px=H[self._triu], q=f, Ax=self._ax.ravel(), l=self._l, u=self._u)
-        result = self.solver.solve()
+        result = self.solver.solve(raise_error=False)
         status = int(result.info.status_val)
         detail = f"osqp: {result.info.status} ({result.info.iter} iterations)"
         if status in self._infeasible:

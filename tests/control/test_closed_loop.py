@@ -1,0 +1,70 @@
+"""Closed loop with the kinematic JACO (q <- q + dt q_dot, no simulator) in the paper's scene.
+
+50 random start poses (around a gripper-down pose, +-0.5 rad per joint) to random target
+regions at random heights. Stated time: within T = 10 s the end effector is inside the
+region's lateral faces, within 1 cm of the target height and within 0.05 rad of pointing
+down. Known limitation of a local controller: from a few starts the arm folds into the
+J3 limit next to the base (book/pen regions) and stops there, feasibly but short of the
+height; those runs must end at a joint limit and are at most 3 of 50.
+"""
+import numpy as np
+
+from labkit.control import Controller, simulate
+
+T, DT, ETA = 10.0, 0.02, 2.0
+
+
+def reached(goal):
+    return lambda r: (goal.region.contains(r.position) and abs(r.task_error) < 0.01 and r.down_error < 0.05)
+
+
+def start_pose(paper, goal, rng, ctl):
+    while True:
+        q0 = paper.q_ready + rng.uniform(-0.5, 0.5, 6)
+        if not paper.arm.within_limits(q0):
+            continue
+        r = ctl.step(q0, goal)
+        n_planes, n_cyl = 4 + len(goal.keep_out), len(goal.cylinders)
+        planes_ok = np.all(r.clearance[4:n_planes] > 0.03)
+        cylinders_ok = np.all(np.maximum(r.clearance[n_planes:n_planes + n_cyl],
+                                         r.clearance[n_planes + n_cyl:]) > 0.02)
+        if planes_ok and cylinders_ok and r.position[2] > paper.top + 0.08:
+            return q0
+
+
+def test_fifty_random_start_poses_reach_random_regions_safely(paper):
+    rng = np.random.default_rng(2024)
+    ctl = Controller(paper.arm, eta=ETA, lam=0.01, d_safe=0.02)
+    arm, names = paper.arm, paper.scene.location_names
+    times, stuck, worst_keep_out, worst_envelope = [], [], 0.0, 0.0
+    for trial in range(50):
+        goal = paper.goal(names[rng.integers(len(names))], paper.top + rng.uniform(0.08, 0.20))
+        q0 = start_pose(paper, goal, rng, ctl)
+        log = simulate(ctl, q0, goal, T, dt=DT, until=reached(goal))
+        q, qdot, c = log["q"], log["qdot"], log["clearance"]
+        # Joint position and velocity limits hold at every step.
+        assert np.all(q >= arm.q_min - 1e-9) and np.all(q <= arm.q_max + 1e-9)
+        assert np.all(np.abs(qdot) <= arm.qd_max + 1e-9)
+        assert all(s in ("optimal", "relaxed") for s in log["status"]), set(log["status"])
+        # Keep-out rows: planes, and each cylinder's forbidden zone (side and top both violated).
+        n_planes, k = 4 + len(goal.keep_out), len(goal.cylinders)
+        planes = c[:, 4:n_planes]
+        zones = np.maximum(c[:, n_planes:n_planes + k], c[:, n_planes + k:])
+        worst_keep_out = max(worst_keep_out, -planes.min(), -zones.min() if k else 0.0)
+        # VFI promise: no faster than exponential approach, d(t) >= d(0) (1 - eta dt)^k.
+        steps = np.arange(len(planes))[:, None]
+        envelope = np.maximum(planes[0], 0.0) * (1 - ETA * DT) ** steps
+        worst_envelope = max(worst_envelope, (envelope - planes).max())
+        if reached(goal)(ctl.step(q[-1] + DT * qdot[-1], goal)) or len(q) < T / DT:
+            times.append(log["t"][-1] + DT)
+        else:
+            at_limit = np.any(np.isclose(q[-1], arm.q_min, atol=0.02) | np.isclose(q[-1], arm.q_max, atol=0.02))
+            assert at_limit, f"trial {trial}: stopped short of {goal.region.name} away from any joint limit"
+            stuck.append(goal.region.name)
+    assert worst_keep_out <= 1e-3, worst_keep_out
+    assert worst_envelope <= 1e-4, worst_envelope
+    assert len(stuck) <= 3 and set(stuck) <= {"book", "pen"}, stuck
+    assert max(times) <= T
+    print(f"\nreached {len(times)}/50, median {np.median(times):.2f} s, max {max(times):.2f} s; "
+          f"stuck at J3 limit: {stuck}; worst keep-out violation {worst_keep_out * 1e3:.3f} mm; "
+          f"worst envelope excess {worst_envelope:.2e} m")
