@@ -62,10 +62,12 @@ def _cmd_run(args) -> int:
     if args.json:
         _print_json(report)
     else:
-        print(f"success: {report['success']}  (trace accepted: {report['trace_accepted']})")
+        print(f"success: {report['success']}  (trace accepted: {report['trace_accepted']}, "
+              f"final arrangement as planned: {report['arrangement_matches']})")
+        if report.get("error"):
+            print(f"failed: {report['error']}")
         print(f"min clearance: {report['min_clearance_m']:.4f} m; "
               f"sim {report['sim_seconds']:.1f} s in {report['wall_seconds']:.1f} s wall")
-        print(f"wrote {Path(args.out) / 'run.json'}")
         for path in report.get("files", []):
             print(f"wrote {path}")
     return 0 if report["success"] else 1

@@ -46,6 +46,7 @@ class ClearanceMonitor:
                          for s in link_shapes() if s.collide and s.link in GRIPPER_LINKS]
         self._boxes = {name: fcl.CollisionObject(fcl.Box(*map(float, size)))
                        for name, size in boxes.items()}
+        self._placed = {}
 
     def distances(self, link_poses: dict, box_poses: dict, obstacles, held=None) -> dict:
         """Minimum signed distance from the gripper (and ``held``) to each obstacle.
@@ -66,16 +67,26 @@ class ClearanceMonitor:
         dict
             obstacle name -> distance (m).
         """
+        distance, request, Result = fcl.distance, self._request, fcl.DistanceResult
         movers = []
         for link, local, obj in self._gripper:
             obj.setTransform(_transform(link_poses[link] @ local))
             movers.append(obj)
         if held is not None:
-            self._boxes[held].setTransform(_transform(box_poses[held]))
+            self._place(held, box_poses[held])
             movers.append(self._boxes[held])
         out = {}
         for name in obstacles:
-            obj = self._boxes[name]
-            obj.setTransform(_transform(box_poses[name]))
-            out[name] = min(fcl.distance(m, obj, self._request, fcl.DistanceResult()) for m in movers)
+            self._place(name, box_poses[name])
+            obj, result = self._boxes[name], Result()
+            for m in movers:  # the result keeps the minimum over the calls
+                distance(m, obj, request, result)
+            out[name] = float(result.min_distance)
         return out
+
+    def _place(self, name: str, T) -> None:
+        """Move box ``name`` to pose ``T`` (skipped when it has not moved)."""
+        key = np.asarray(T, dtype=float).tobytes()
+        if self._placed.get(name) != key:
+            self._boxes[name].setTransform(_transform(T))
+            self._placed[name] = key

@@ -17,7 +17,7 @@ from labkit.robot.jaco import jaco
 from labkit.sim.urdf import FINGER_Q_MAX, URDF_PATH
 
 #: Physics time step (s); the executor's control period is a whole number of these.
-TIME_STEP = 0.005
+TIME_STEP = 0.01
 GRAVITY = -9.81
 
 
@@ -26,11 +26,19 @@ def _quat_yaw(yaw: float):
 
 
 def pose_matrix(position, quaternion) -> np.ndarray:
-    """4x4 pose from a position and a PyBullet (x, y, z, w) quaternion."""
-    T = np.eye(4)
-    T[:3, :3] = np.reshape(p.getMatrixFromQuaternion(quaternion), (3, 3))
-    T[:3, 3] = position
-    return T
+    """4x4 pose from a position and a PyBullet (x, y, z, w) unit quaternion.
+
+    >>> pose_matrix((1.0, 2.0, 3.0), (0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4))).round(6)[:3]
+    array([[ 0., -1.,  0.,  1.],
+           [ 1.,  0.,  0.,  2.],
+           [ 0.,  0.,  1.,  3.]])
+    """
+    x, y, z, w = quaternion
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w), position[0]],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w), position[1]],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y), position[2]],
+        [0.0, 0.0, 0.0, 1.0]])
 
 
 def base_pose(scene) -> np.ndarray:
@@ -57,21 +65,24 @@ class World:
 
     # ---------------------------------------------------------------- robot
     def set_arm(self, q, qd=None) -> None:
-        """Put the arm at ``q`` (rad) with joint velocity ``qd`` (rad/s), kinematically."""
-        qd = np.zeros(6) if qd is None else qd
-        for j, qi, vi in zip(self.arm_joints, q, qd):
-            p.resetJointState(self.robot, j, float(qi), float(vi), physicsClientId=self.client)
-        p.setJointMotorControlArray(self.robot, list(self.arm_joints), p.VELOCITY_CONTROL,
-                                    targetVelocities=[float(v) for v in qd], forces=[500.0] * 6,
-                                    physicsClientId=self.client)
+        """Put the arm at ``q`` (rad) with joint velocity ``qd`` (rad/s), kinematically.
 
-    def set_fingers(self, angle: float) -> None:
-        """Put the three proximal finger joints at ``angle`` (rad, 0 = open)."""
-        angle = float(np.clip(angle, 0.0, FINGER_Q_MAX))
-        for j in self.finger_joints:
-            p.resetJointState(self.robot, j, angle, physicsClientId=self.client)
+        The velocity motors get ``qd`` too, so a physics step carries the arm (and a
+        held object) along at that velocity.
+        """
+        qd = [0.0] * 6 if qd is None else [float(v) for v in qd]
+        p.resetJointStatesMultiDof(self.robot, self.arm_joints, [[float(v)] for v in q],
+                                   [[v] for v in qd], physicsClientId=self.client)
+        p.setJointMotorControlArray(self.robot, self.arm_joints, p.VELOCITY_CONTROL,
+                                    targetVelocities=qd, forces=[500.0] * 6, physicsClientId=self.client)
+
+    def set_fingers(self, angles) -> None:
+        """Put the three proximal finger joints at ``angles`` (rad, 0 = open; scalar or 3)."""
+        angles = np.clip(np.broadcast_to(np.asarray(angles, float), (3,)), 0.0, FINGER_Q_MAX)
+        for j, a in zip(self.finger_joints, angles):
+            p.resetJointState(self.robot, j, float(a), physicsClientId=self.client)
         p.setJointMotorControlArray(self.robot, list(self.finger_joints), p.POSITION_CONTROL,
-                                    targetPositions=[angle] * 3, forces=[50.0] * 3,
+                                    targetPositions=[float(a) for a in angles], forces=[50.0] * 3,
                                     physicsClientId=self.client)
 
     def link_pose(self, link: str) -> np.ndarray:
