@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from math import acos
 
 import numpy as np
 
@@ -129,20 +130,29 @@ class StepResult:
 
 @dataclass(frozen=True, eq=False)
 class _GoalArrays:
-    """A goal's primitives stacked into arrays once, for the vectorised row assembly."""
+    """A goal's primitives stacked into arrays once, for the vectorised row assembly.
 
-    normals: np.ndarray   # (p, 3) region faces then keep-out planes
-    offsets: np.ndarray   # (p,)
-    floors: np.ndarray    # (p,) lower bound on w: -max_approach for region faces, -inf otherwise
-    cylinders: tuple      # (points, directions, R2, top normals, top offsets)
+    ``normals``/``offsets`` hold every plane: the 4 region faces, the keep-out planes,
+    then the cylinders' cutting planes; the first ``n_planes`` give eq. (3) rows.
+    """
+
+    normals: np.ndarray
+    offsets: np.ndarray
+    n_planes: int
+    floors: np.ndarray      # lower bound on w of the eq. (3) rows: -max_approach for faces
+    points: np.ndarray      # cylinder axes (c, 3)
+    directions: np.ndarray  # (c, 3)
+    R2: np.ndarray          # squared radii (c,)
+    R: np.ndarray           # radii (c,)
     names: tuple
 
     @classmethod
     def of(cls, goal: Goal, max_approach: float) -> "_GoalArrays":
         planes = goal.region.lateral_planes() + goal.keep_out
-        normals, offsets = plane_stack(planes)
-        floors = np.r_[np.full(4, -max_approach), np.full(len(goal.keep_out), -np.inf)]
-        return cls(normals, offsets, floors, cylinder_stack(goal.cylinders), goal.row_names())
+        normals, offsets = plane_stack(planes + tuple(c.top for c in goal.cylinders))
+        floors = np.concatenate([np.full(4, -max_approach), np.full(len(goal.keep_out), -np.inf)])
+        points, directions, R2, _, _ = cylinder_stack(goal.cylinders)
+        return cls(normals, offsets, len(planes), floors, points, directions, R2, np.sqrt(R2), goal.row_names())
 
 
 class Controller:
@@ -196,32 +206,32 @@ class Controller:
             raise ControlError(f"q must be {self.arm.n} finite joint angles, got {q!r}")
         arrays = self._arrays_of(goal)
         pose, jac = self.arm.kinematics(q) if kinematics is None else kinematics
-        p, J_t, eta = pose[:3, 3], jac[:3], self.eta
-        # Planes (eq. 3): region faces (capped demand) and keep-out planes.
+        p, J_t, eta, n_planes = pose[:3, 3], jac[:3], self.eta, arrays.n_planes
+        # Every plane at once: region faces, keep-out planes, cylinder tops.
         d, J_d = point_plane_distance(p, J_t, arrays.normals, arrays.offsets)
-        W_planes, w_planes = keep_out(d, J_d, self.d_safe, eta)
-        blocks_W, blocks_w, clearance = [W_planes], [np.maximum(w_planes, arrays.floors)], [d - self.d_safe]
-        on = [np.ones(len(d), dtype=bool)]
-        if len(arrays.names) > len(d):  # cylinders (eq. 4-6)
-            points, directions, R2, top_normals, top_offsets = arrays.cylinders
-            D, J_D = point_line_distance(p, J_t, points, directions)
-            d_top, J_top = point_plane_distance(p, J_t, top_normals, top_offsets)
-            W_cyl, w_cyl = semi_cylinder_rows(D, J_D, R2, d_top, J_top, eta)
-            blocks_W.append(W_cyl)
-            blocks_w.append(w_cyl)
-            clearance.append(np.r_[np.sqrt(D) - np.sqrt(R2), d_top])
-            on.append(np.r_[d_top < 0.0, D < R2])
-        # Task (eq. 2, §3.3) and the gripper-down term.
+        # Eq. (3): region faces (demand capped at max_approach) and keep-out planes.
+        W, w = keep_out(d[:n_planes], J_d[:n_planes], self.d_safe, eta)
+        np.maximum(w, arrays.floors, out=w)
+        clearance, on = d - self.d_safe, np.ones(len(d), dtype=bool)
+        if len(arrays.R):  # eq. (4)-(6)
+            d_top = d[n_planes:]
+            D, J_D = point_line_distance(p, J_t, arrays.points, arrays.directions)
+            W_cyl, w_cyl = semi_cylinder_rows(D, J_D, arrays.R2, d_top, J_d[n_planes:], eta)
+            W, w = np.concatenate((W, W_cyl)), np.concatenate((w, w_cyl))
+            clearance = np.concatenate((clearance[:n_planes], np.sqrt(D) - arrays.R, d_top))
+            on = np.concatenate((on[:n_planes], d_top < 0.0, D < arrays.R2))
+        # Task (eq. 2, §3.3): x_tilde = z_ee - height, J its row; then the gripper-down term.
         x_tilde = p[2] - goal.height
-        A, b = J_t[2:3], np.array([eta * x_tilde])
-        e_down = axis_alignment(pose[:3, :3], jac[3:])
+        e_down, J_down = axis_alignment(pose[:3, :3], jac[3:])
+        rows = 4 if self.point_down else 1
+        A, b = np.empty((rows, self.arm.n)), np.empty(rows)
+        A[0], b[0] = J_t[2], eta * x_tilde
         if self.point_down:
             s = np.sqrt(self.w_down)
-            A, b = np.vstack([A, s * e_down[1]]), np.r_[b, s * eta * e_down[0]]
+            A[1:], b[1:] = s * J_down, (s * eta) * e_down
         lower, upper = joint_box(self.arm, q, self.eta_joint)
-        qp = QP(A, b, self.lam, np.vstack(blocks_W), np.concatenate(blocks_w), lower, upper)
-        cos_down = np.clip(-pose[2, 2], -1.0, 1.0)
-        return qp, (float(x_tilde), float(np.arccos(cos_down)), p.copy(), np.concatenate(clearance), np.concatenate(on))
+        down = acos(min(1.0, max(-1.0, -float(pose[2, 2]))))
+        return QP(A, b, self.lam, W, w, lower, upper), (float(x_tilde), down, p.copy(), clearance, on)
 
     # ------------------------------------------------------------------ solve
     def solve(self, qp: QP):

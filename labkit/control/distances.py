@@ -49,8 +49,8 @@ def point_line_distance(p, J_t, point, direction):
     """
     direction = np.asarray(direction, dtype=float)
     r = np.asarray(p, dtype=float) - np.asarray(point, dtype=float)
-    radial = r - direction * np.sum(direction * r, axis=-1, keepdims=True)
-    return np.sum(radial * radial, axis=-1), 2.0 * radial @ J_t
+    radial = r - direction * (direction * r).sum(axis=-1, keepdims=True)
+    return (radial * radial).sum(axis=-1), 2.0 * radial @ J_t
 
 
 def point_point_distance(p, J_t, point):
@@ -61,7 +61,7 @@ def point_point_distance(p, J_t, point):
     (9.0, array([2., 4., 4.]))
     """
     r = np.asarray(p, dtype=float) - np.asarray(point, dtype=float)
-    return np.sum(r * r, axis=-1), 2.0 * r @ J_t
+    return (r * r).sum(axis=-1), 2.0 * r @ J_t
 
 
 def axis_alignment(R, J_w, desired=(0.0, 0.0, -1.0), axis: int = 2):

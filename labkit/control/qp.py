@@ -41,8 +41,8 @@ class QP:
 
     def violation(self, x) -> float:
         """Largest violation of any row or bound by ``x`` (0 when feasible)."""
-        rows = self.W @ x - self.w if len(self.w) else np.zeros(1)
-        return float(max(rows.max(), (self.lower - x).max(), (x - self.upper).max(), 0.0))
+        worst = max((self.lower - x).max(), (x - self.upper).max(), 0.0)
+        return float(max((self.W @ x - self.w).max(), worst) if len(self.w) else worst)
 
     def objective(self, x) -> float:
         """The cost ``|A x + b|^2 + lam |x|^2``."""
@@ -129,13 +129,14 @@ class OsqpQP:
         indptr = np.arange(0, (m + 1) * n + 1, m + 1)
         A = sp.csc_matrix((np.ones(len(rows)), rows, indptr), shape=(m + n, n))
         self._ax = np.ones((n, m + 1))  # Ax in CSC order: row j = column j of A
-        self._l = np.full(m + n, -np.inf)
+        self._l = np.full(m + n, -osqp.constant("OSQP_INFTY"))
         self._u = np.zeros(m + n)
         self._diag = np.arange(n)
         self.solver = osqp.OSQP()
         self.solver.setup(P, np.zeros(n), A, self._l, np.ones(m + n), verbose=False,
                           eps_abs=eps, eps_rel=eps, polishing=True, warm_starting=True,
                           max_iter=max_iter)
+        self._ext = self.solver._solver
         self._solved = int(osqp.SolverStatus.OSQP_SOLVED)
         self._infeasible = {int(osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE),
                             int(osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE)}
@@ -156,15 +157,21 @@ class OsqpQP:
         m = self.shape[2]
         self._ax[:, :m] = qp.W.T
         self._l[m:], self._u[:m], self._u[m:] = qp.lower, qp.w, qp.upper
-        self.solver.update(Px=H[self._triu], q=f, Ax=self._ax.ravel(), l=self._l, u=self._u)
-        result = self.solver.solve(raise_error=False)
-        status = int(result.info.status_val)
-        detail = f"osqp: {result.info.status} ({result.info.iter} iterations)"
+        # The compiled solver object under osqp.OSQP (osqp 1.x): its Python wrapper's
+        # update()/solve() copy every info field and clip l/u on each call, which costs
+        # more than the solve itself here. l/u are already finite (+-OSQP_INFTY).
+        ext = self._ext
+        ext.update_data_vec(q=f, l=self._l, u=self._u)
+        ext.update_data_mat(P_x=H[self._triu], P_i=None, A_x=self._ax.ravel(), A_i=None)
+        ext.solve()
+        info = ext.info
+        status = int(info.status_val)
+        detail = f"osqp: {info.status} ({info.iter} iterations)"
         if status in self._infeasible:
             return Solution(None, "infeasible", detail, time.perf_counter() - t0)
         if status != self._solved:
             return Solution(None, "failed", detail, time.perf_counter() - t0)
-        return _accept(qp, result.x, detail, t0)
+        return _accept(qp, np.array(ext.solution.x), detail, t0)
 
 
 BACKENDS = {"cvxpy": CvxpyQP, "osqp": OsqpQP}

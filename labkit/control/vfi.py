@@ -29,7 +29,8 @@ def keep_out(D, J_D, D_safe, eta):
     >>> W, w.round(6)
     (array([[-0., -1.]]), array([0.4]))
     """
-    return -np.atleast_2d(J_D), eta * (np.atleast_1d(D) - D_safe)
+    J_D = np.asarray(J_D, dtype=float)
+    return -(J_D[None] if J_D.ndim == 1 else J_D), eta * (np.asarray(D, dtype=float).reshape(-1) - D_safe)
 
 
 def keep_in(D, J_D, D_safe, eta):
@@ -39,7 +40,8 @@ def keep_in(D, J_D, D_safe, eta):
     >>> W, w.round(6)
     (array([[1., 0.]]), array([0.05]))
     """
-    return np.atleast_2d(J_D), eta * (D_safe - np.atleast_1d(D))
+    J_D = np.asarray(J_D, dtype=float)
+    return (J_D[None] if J_D.ndim == 1 else J_D), eta * (D_safe - np.asarray(D, dtype=float).reshape(-1))
 
 
 def plane_stack(planes):
@@ -93,16 +95,16 @@ def semi_cylinder_rows(D, J_D, R2, d_top, J_top, eta):
 
     >>> W, w = semi_cylinder_rows(0.01, np.array([1.0, 0.0]), 0.0036, -0.1, np.array([0.0, 1.0]), 1.0)
     >>> W, w.round(4)  # below the top, outside the radius: side row on, top row off
-    (array([[-1., -0.],
+    (array([[-1.,  0.],
            [ 0.,  0.]]), array([0.0064, 0.    ]))
     """
-    D, d_top, R2 = np.atleast_1d(D), np.atleast_1d(d_top), np.atleast_1d(R2)
-    below, within = d_top < 0.0, D < R2
     W_side, w_side = keep_out(D, J_D, R2, eta)
     W_top, w_top = keep_out(d_top, J_top, 0.0, eta)
-    W = np.concatenate([np.where(below[:, None], W_side, 0.0), np.where(within[:, None], W_top, 0.0)])
-    w = np.concatenate([np.where(below, w_side, 0.0), np.where(within, w_top, 0.0)])
-    return W, w
+    below = np.asarray(d_top, dtype=float).reshape(-1) < 0.0  # eq. (6): side row on
+    within = np.asarray(D, dtype=float).reshape(-1) < R2      # top row on
+    W = np.concatenate((W_side * below[:, None], W_top * within[:, None]))
+    w = np.concatenate((w_side * below, w_top * within))
+    return W + 0.0, w + 0.0  # (+ 0.0 turns the -0.0 of switched-off rows into 0.0)
 
 
 def cylinder_stack(cylinders):
@@ -150,8 +152,7 @@ def joint_box(arm, q, eta):
     and :func:`joint_limit_rows`; past a limit the damper's recovery speed is capped at
     ``qd_max`` so the box is never empty.
     """
-    q = np.asarray(q, dtype=float)
-    with np.errstate(invalid="ignore"):
-        upper = np.clip(eta * (arm.q_max - q), -arm.qd_max, arm.qd_max)
-        lower = np.clip(-eta * (q - arm.q_min), -arm.qd_max, arm.qd_max)
+    q = np.asarray(q, dtype=float)  # finite; the infinite limits of continuous joints give +-inf
+    upper = np.minimum(np.maximum(eta * (arm.q_max - q), -arm.qd_max), arm.qd_max)
+    lower = np.maximum(np.minimum(eta * (arm.q_min - q), arm.qd_max), -arm.qd_max)
     return lower, upper
