@@ -178,6 +178,61 @@ def unordered(got, expected) -> str | None:
     return None
 
 
+def _word(word) -> str:
+    return "[" + ", ".join("{" + ", ".join(sorted(letter)) + "}" for letter in word) + "]"
+
+
+def same_formula(aps=None, max_len: int = 4) -> Callable:
+    """A comparer of LTL formulas (a ``Formula`` or its text) by meaning: they must agree
+    on every finite word over ``aps`` (default: both formulas' propositions) up to
+    ``max_len`` letters; the feedback names the first word where they disagree.
+
+    >>> same_formula()("F(a & F b)", "F(a & X F b)")
+    'returned F(a & F b), which disagrees with the specification on the word [{a, b}]'
+    >>> same_formula()("!(a | b)", "!a & !b") is None
+    True
+    """
+    def compare(got, expected):
+        from labkit.errors import LTLSyntaxError
+        from labkit.ltl import Formula, parse
+        from labkit.ltl.samples import difference
+
+        if isinstance(got, str):
+            try:
+                got = parse(got)
+            except LTLSyntaxError as exc:
+                return f"returned {got!r}, which does not parse: {exc.reason} at position {exc.pos}"
+        if not isinstance(got, Formula):
+            return f"returned {describe(got)}, which is not a formula"
+        word = difference(got, expected, aps=aps, max_len=max_len)
+        return None if word is None else \
+            f"returned {got}, which disagrees with the specification on the word {_word(word)}"
+    compare.__name__ = f"same_formula(max_len={max_len})"
+    return compare
+
+
+def same_language(max_len: int = 5, aps=None) -> Callable:
+    """A comparer of automata (anything with ``accepts(word)``) by the words they accept:
+    every word over ``aps`` (default: the expected automaton's ``ap``) up to ``max_len``
+    letters; the feedback names the first word where they disagree."""
+    def compare(got, expected):
+        from labkit.ltl.samples import all_words
+
+        if not callable(getattr(got, "accepts", None)):
+            return f"returned {describe(got)}, which is not an automaton"
+        for word in all_words(aps if aps is not None else expected.ap, max_len):
+            try:
+                ok = bool(got.accepts(word))
+            except Exception as exc:
+                return f"returned an automaton that fails on the word {_word(word)} ({type(exc).__name__}: {exc})"
+            if ok != bool(expected.accepts(word)):
+                return (f"returned an automaton that {'accepts' if ok else 'rejects'} the word "
+                        f"{_word(word)}, which is wrong")
+        return None
+    compare.__name__ = f"same_language(max_len={max_len})"
+    return compare
+
+
 # --------------------------------------------------------------------------- declaring
 @dataclass(frozen=True)
 class Case:

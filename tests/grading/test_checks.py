@@ -1,0 +1,90 @@
+"""The hidden-check API: comparers that never reveal the expected value, the reference
+scan, and how check modules are prepared."""
+import numpy as np
+import pytest
+
+from labkit.errors import GradingError
+from labkit.grading import checks
+from labkit.grading.checks import case, close, equal, exercise, same_formula, same_language, unordered
+
+
+def test_equal_is_strict_about_values_and_bools_but_not_list_vs_tuple():
+    assert equal([1, (2, {"a": {3}})], ((1), [2, {"a": {3}}])) is None
+    assert equal(1, True) == "returned 1, which is not a bool"
+    assert equal({"a": 1, "b": 2}, {"a": 1, "c": 2}).startswith("returned a dict with wrong keys (1 missing")
+    assert equal([1, 2, 4], [1, 2, 3]) == "returned 4 at [2], which is wrong"
+    wrong = np.eye(2)
+    wrong[0, 1] = 0.5
+    assert equal(np.eye(2), np.eye(2)) is None and equal(wrong, np.eye(2)).endswith("1 of 4 entries are wrong")
+
+
+def test_messages_describe_the_students_value_never_the_expected_one():
+    secret = 123456.789
+    for got in (1.0, [1.0], "x", None, {"k": 1.0}):
+        msg = close(1e-6)(got, secret) if not isinstance(got, dict) else equal(got, {"k": secret})
+        assert msg and "123456" not in msg
+
+
+def test_close_and_shapes():
+    assert close(1e-9)(np.array([1.0, 2.0]) + 1e-12, [1.0, 2.0]) is None
+    assert close(1e-9)(np.zeros(3), np.zeros(4)) == "returned shape (3,), expected shape (4,)"
+    assert close(1e-9)("abc", 1.0) == "returned 'abc', which is not numeric"
+
+
+def test_unordered():
+    assert unordered([(1, 2), (0, 1)], [(0, 1), (1, 2)]) is None
+    assert unordered([(1, 2), (1, 2)], [(0, 1), (1, 2)]) is not None
+
+
+def test_formula_and_language_comparers():
+    from labkit.ltl import parse, to_dfa
+
+    phi1 = parse("E(pmh & psp & X E pmp)")
+    assert same_formula()("F(pmh & psp & X F pmp)", phi1) is None
+    assert "which does not parse" in same_formula()("F(pmh &", phi1)
+    assert "disagrees with the specification on the word" in same_formula()("F pmp", phi1)
+    assert same_language()(to_dfa(parse("F(psp & pmh & X F pmp)")), to_dfa(phi1)) is None
+    msg = same_language()(to_dfa(parse("F(pmh & psp & F pmp)")), to_dfa(phi1))
+    assert msg == "returned an automaton that accepts the word [{pmh, pmp, psp}], which is wrong"
+    assert same_language()([1, 2], to_dfa(phi1)) == "returned [1, 2], which is not an automaton"
+
+
+@pytest.mark.parametrize("source,hit", [
+    ("from labkit.robot.dh import dh_transform", True),
+    ("from labkit.robot import dh\ndh.dh_transform(0, 0, 0, 0)", True),
+    ("import labkit.robot.dh as k\nk.dh_transform", True),
+    ("import labkit\nlabkit.robot.dh.dh_transform", True),
+    ("from labkit.robot.dh import SerialArm\ndef dh_transform(a, d, al, th):\n    return SerialArm", False),
+    ("import numpy as np\nnp.dh_transform", False),
+])
+def test_reference_scan(source, hit):
+    assert bool(checks.reference_uses(source, ["labkit.robot.dh:dh_transform"])) is hit
+
+
+def test_prepare_computes_expected_values_with_the_reference_once():
+    @exercise("99-dh", points=2, reference={"dh": "labkit.robot.dh:dh_transform"})
+    def ex(rng):
+        yield case("zero", "dh", 0.0, 0.0, 0.0, 0.0)
+        yield case("random", "dh", *rng.uniform(size=4))
+
+    prep = checks.prepare(ex)
+    assert np.allclose(prep.expected[0], np.eye(4)) and len(prep.calls) == 2
+    assert prep.exercise.tripwires == ("labkit.robot.dh:dh_transform",)
+    again = checks.prepare(ex)  # seeded from the exercise id: the same random case
+    assert np.array_equal(again.expected[1], prep.expected[1])
+
+
+def test_prepare_errors_name_the_exercise_and_case():
+    @exercise("99-bad", points=1, reference="labkit.robot.dh:dh_transform")
+    def bad(rng):
+        yield case("too few arguments", "f", 1.0)
+
+    with pytest.raises(GradingError, match=r"exercise 99-bad: case 'too few arguments': the reference labkit.robot.dh:dh_transform raised TypeError"):
+        checks.prepare(bad)
+
+    @exercise("99-empty", points=1)
+    def empty(rng):
+        return iter(())
+
+    with pytest.raises(GradingError, match="exercise 99-empty has no cases"):
+        checks.prepare(empty)
