@@ -11,8 +11,29 @@
 
 The only labkit package that imports pybullet.
 """
-from labkit.sim.executor import CONTROL_PERIOD, Displacement, Execution, Params, execute, motion_phases
-from labkit.sim.run import TaskRun, execute_task, parse_displace, run_task
+import os as _os
+
+
+def _import_pybullet_quietly():
+    """Import pybullet with file descriptor 2 silenced: it prints its build time on import,
+    which would otherwise land in every CLI error message and ``--json`` run."""
+    try:
+        saved, null = _os.dup(2), _os.open(_os.devnull, _os.O_WRONLY)
+    except OSError:  # no real stderr (some notebook front ends): import as is
+        import pybullet  # noqa: F401
+        return
+    try:
+        _os.dup2(null, 2)
+        import pybullet  # noqa: F401
+    finally:
+        _os.dup2(saved, 2)
+        _os.close(saved)
+        _os.close(null)
+
+
+_import_pybullet_quietly()
+from labkit.sim.executor import CONTROL_PERIOD, Displacement, Execution, Params, execute, motion_phases  # noqa: E402
+from labkit.sim.run import TaskRun, execute_task, parse_displace, run_task  # noqa: E402
 
 __all__ = ["CONTROL_PERIOD", "Displacement", "Execution", "Params", "TaskRun", "execute", "execute_task",
            "motion_phases", "parse_displace", "run_task"]

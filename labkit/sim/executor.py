@@ -134,7 +134,12 @@ class StepRecord:
 
 @dataclass
 class Execution:
-    """The log of a run: per control step time, q, q_dot, EE position, clearances; the steps."""
+    """The log of a run, per control step (after it): time ``t`` (s), ``q``, ``qd`` (the
+    commanded joint velocity), ``ee`` (EE position, m), ``step_of`` (plan step index),
+    ``clearance`` (steps, obstacles; +inf where an obstacle was being manipulated),
+    ``objects`` (steps, objects, 3: positions read from PyBullet), ``fingers`` (steps, 3:
+    proximal finger angles, rad); the
+    :class:`StepRecord` of each plan step; rendered ``frames``; ``error`` if a step failed."""
 
     steps: list
     t: np.ndarray
@@ -144,6 +149,9 @@ class Execution:
     step_of: np.ndarray
     clearance: np.ndarray
     clearance_names: tuple
+    objects: np.ndarray
+    object_names: tuple
+    fingers: np.ndarray
     frames: list
     error: str | None = None
 
@@ -247,7 +255,8 @@ class _Run:
         self.static_poses = {w.name: _box_pose(w.centre) for w in scene.walls}
         self.static_poses["table"] = _box_pose(scene.table.centre)
         self.gripper_links = [world.links[name] for name in GRIPPER_LINKS]
-        self.log = {key: [] for key in ("t", "q", "qd", "ee", "step", "clearance")}
+        self.log = {key: [] for key in ("t", "q", "qd", "ee", "fingers", "step", "clearance",
+                                                  "objects")}
         self.frames = []
         self._goal_key, self._goal = None, None
         self.poses = self.object_poses()
@@ -297,8 +306,10 @@ class _Run:
         self.log["q"].append(self.q.copy())
         self.log["qd"].append(np.asarray(qd, float).copy())
         self.log["ee"].append(links["jaco_link_6"][:3, 3])
+        self.log["fingers"].append(self.fingers.copy())
         self.log["step"].append(index)
         self.log["clearance"].append(row)
+        self.log["objects"].append([T[:3, 3] for T in self.poses.values()])
         if self.frame_every and self.k % self.frame_every == 0:
             from labkit.sim.camera import overview_camera, render
             self.frames.append(render(world.client, overview_camera(self.scene), *self.frame_size))
@@ -325,7 +336,7 @@ class _Run:
             loc = scene.location(ee)
             if phase.height == "grasp":  # centred on the object, where it is now
                 centre = poses[target][:3, 3]
-                region = Region((centre[0], centre[1], top), (0.03, 0.03, 0.05), f"{target}@{ee}")
+                region = Region((centre[0], centre[1], top), (0.024, 0.024, 0.05), f"{target}@{ee}")
                 obj = scene.object(target)
                 height = max(top + obj.size[2] / 2, top + obj.size[2] - 0.025, top + params.table_margin + 0.004)
                 height = max(height, top + FINGERTIP_DEPTH + 0.006)
@@ -444,7 +455,8 @@ def _closing_angles(T_hand, T_obj, size) -> np.ndarray:
 
 
 def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 0,
-            frame_size=(320, 240), displace: Displacement | None = None, on_step=None) -> Execution:
+            frame_size=(320, 240), displace: Displacement | None = None, on_step=None,
+            raise_on_failure: bool = False) -> Execution:
     """Run ``plan`` step by step in ``world`` (see the module docstring).
 
     Parameters
@@ -462,6 +474,9 @@ def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 
         move an object by (dx, dy) at a control step (the reactivity demo).
     on_step : callable, optional
         called with each finished :class:`StepRecord`.
+    raise_on_failure : bool
+        re-raise a failed step's :class:`~labkit.errors.SimulationError` instead of
+        returning the log with ``error`` set.
 
     Returns
     -------
@@ -498,6 +513,8 @@ def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 
                 run._collide(target, True)
             record.status = "done"
         except SimulationError as exc:
+            if raise_on_failure:
+                raise
             record.status, error = "failed", str(exc)
         record.duration = run.k * CONTROL_PERIOD - record.start
         record.observed = run.arrangement()
@@ -513,4 +530,5 @@ def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 
     return Execution(steps, np.array(log["t"]), np.array(log["q"]).reshape(-1, 6),
                      np.array(log["qd"]).reshape(-1, 6), np.array(log["ee"]).reshape(-1, 3),
                      np.array(log["step"], dtype=int), np.array(log["clearance"]).reshape(-1, n),
-                     run.names, run.frames, error)
+                     run.names, np.array(log["objects"]).reshape(-1, len(world.bodies), 3),
+                     tuple(world.bodies), np.array(log["fingers"]).reshape(-1, 3), run.frames, error)
