@@ -1,2 +1,83 @@
-"""Benchmarks of the control stage (see labkit.bench)."""
-BENCHMARKS = {}
+"""Benchmarks of the control stage (see labkit.bench): one full control step of eq. (2).
+
+The JACO in the paper's scene with the paper's constraint set (§3.3): 7 planes (4 region
+faces, table, 2 walls), 3 object cylinders (6 rows), joint limits and velocity limits.
+The OSQP step is split into kinematics (pose + Jacobian), rows (VFI rows, task, joint
+box) and solve, each timed on its own; the cvxpy backend is timed on the same states in
+the same run, with the ratio as its own row.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from labkit.benchmarks.timing import measure, ratio_row, row
+
+#: A gripper-down configuration above the table centre of the paper's scene.
+Q_READY = np.array([3.413, 3.458, 1.142, 3.397, -0.963, 1.309])
+
+
+def _setup():
+    from labkit.control import Controller, simulate
+    from labkit.control.scene import base_pose, scene_goal
+    from labkit.planning import load_scene
+    from labkit.robot import jaco
+
+    scene = load_scene()
+    arm = jaco(base=base_pose(scene))
+    # Grasping the meat in prep: the other three objects are cylinders.
+    goal = scene_goal(scene, "prep", scene.table.top + 0.10)
+    assert len(goal.keep_out) + 4 == 7 and len(goal.cylinders) == 3
+    # The states of a real control loop (100 Hz), so that warm starts are as in use.
+    log = simulate(Controller(arm), Q_READY + 0.2, goal, duration=3.0, dt=0.01)
+    return arm, goal, list(log["q"]), Controller
+
+
+def _cycle(states):
+    """A zero-argument function that walks through ``states`` in order, one per call, cyclically."""
+    it = iter(())
+
+    def next_state():
+        nonlocal it
+        try:
+            return next(it)
+        except StopIteration:
+            it = iter(states)
+            return next(it)
+
+    return next_state
+
+
+def control_step(quick: bool) -> list:
+    """Median time of one control step on each backend, and the OSQP split."""
+    arm, goal, states, Controller = _setup()
+    reps = 300 if quick else 3000
+    fast, slow = Controller(arm, backend="osqp"), Controller(arm, backend="cvxpy")
+    fast.step(states[0], goal), slow.step(states[0], goal)  # compile / set up both
+    nxt = _cycle(states)
+    step = measure(lambda: fast.step(nxt(), goal), reps=reps, warmup=50)
+    kin = measure(lambda: arm.kinematics(nxt()), reps=reps, warmup=50)
+    kinematics = {id(q): arm.kinematics(q) for q in states}
+    nq = _cycle(states)
+
+    def rows_only():
+        q = nq()
+        return fast.assemble(q, goal, kinematics[id(q)])
+
+    rows = measure(rows_only, reps=reps, warmup=50)
+    qps = [fast.assemble(q, goal)[0] for q in states]
+    nqp = _cycle(qps)
+    solve = measure(lambda: fast.solve(nqp()), reps=reps, warmup=50)
+    slow_reps = max(30, reps // 20)
+    cvx = measure(lambda: slow.step(nxt(), goal), reps=slow_reps, warmup=5)
+    return [
+        row("control step, OSQP (kinematics + rows + solve)", step["median"], reps, unit="us",
+            target="<= 150 us", ok=step["median"] <= 150e-6, note="7 planes, 3 cylinders, joint limits"),
+        row("  kinematics (pose + 6x6 Jacobian)", kin["median"], reps, unit="us"),
+        row("  rows (VFI rows, task, joint box)", rows["median"], reps, unit="us"),
+        row("  solve (OSQP, warm, eps 1e-6 + polish)", solve["median"], reps, unit="us"),
+        row("control step, cvxpy (DPP, Clarabel)", cvx["median"], slow_reps, unit="us"),
+        ratio_row("cvxpy step / OSQP step", cvx["median"], step["median"], slow_reps),
+    ]
+
+
+BENCHMARKS = {"control-step": control_step}

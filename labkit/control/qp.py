@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dposv
 
 from labkit.errors import ControlError
 
@@ -62,10 +63,10 @@ class Solution:
 
 def _accept(qp: QP, x, detail: str, t0: float) -> Solution:
     """Optimal if ``x`` is finite and feasible to :data:`FEASIBILITY_TOL`; clipped into the box."""
-    if x is None or not np.all(np.isfinite(x)):
+    if x is None or not np.isfinite(x).all():
         return Solution(None, "failed", f"{detail}: no finite solution", time.perf_counter() - t0)
-    x = np.clip(x, qp.lower, qp.upper)
-    worst = qp.violation(x)
+    x = np.minimum(np.maximum(x, qp.lower), qp.upper)
+    worst = (qp.W @ x - qp.w).max() if len(qp.w) else 0.0  # the box holds after clipping
     if worst > FEASIBILITY_TOL:
         return Solution(None, "failed", f"{detail}: rows violated by {worst:.2e}", time.perf_counter() - t0)
     return Solution(x, "optimal", detail, time.perf_counter() - t0)
@@ -151,8 +152,8 @@ class OsqpQP:
             # If the unconstrained minimiser -H^-1 f satisfies every row it is the optimum
             # (KKT with zero multipliers): no OSQP call. (This also avoids OSQP 1.x printing
             # "Polishing not needed" on every solve without an active set, osqp issue #785.)
-            x = np.linalg.solve(H, -f)
-            if qp.violation(x) == 0.0:
+            x = dposv(H, -f)[1]  # Cholesky solve, far less overhead than np.linalg.solve
+            if (x >= qp.lower).all() and (x <= qp.upper).all() and (not len(qp.w) or (qp.W @ x <= qp.w).all()):
                 return Solution(x, "optimal", "unconstrained minimiser feasible", time.perf_counter() - t0)
         m = self.shape[2]
         self._ax[:, :m] = qp.W.T
