@@ -46,12 +46,17 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from labkit.errors import LabkitError
 from labkit.planning.scene import INTER
 
 GRASP, PLACE, HOLD, MOVE = "GRASP", "PLACE", "HOLD", "MOVE"
 ACTIONS = (GRASP, PLACE, HOLD, MOVE)
 MOTION_EDGES = ((MOVE, MOVE), (MOVE, GRASP), (GRASP, HOLD), (HOLD, HOLD), (HOLD, PLACE), (PLACE, MOVE))
 """E_M, the edges of the motion graph (Figure 2a)."""
+
+
+class GraphTooLarge(LabkitError):
+    """A graph (R or P) grew past its node budget."""
 
 
 class Node(NamedTuple):
@@ -188,7 +193,7 @@ def abstraction(scene, max_nodes: int | None = None) -> Abstraction:
     ----------
     scene : Scene
     max_nodes : int, optional
-        stop with :class:`~labkit.errors.LabkitError` past this many nodes.
+        raise :class:`GraphTooLarge` past this many nodes.
 
     Examples
     --------
@@ -198,8 +203,6 @@ def abstraction(scene, max_nodes: int | None = None) -> Abstraction:
     (40656, 75264)
     """
     import networkx as nx
-
-    from labkit.errors import LabkitError
 
     objects, adjacency = scene.object_names, star(scene.location_names)
     v0 = initial_node(scene)
@@ -215,6 +218,6 @@ def abstraction(scene, max_nodes: int | None = None) -> Abstraction:
                     nxt.append(w)
                 g.add_edge(v, w)
         if max_nodes is not None and g.number_of_nodes() > max_nodes:
-            raise LabkitError(f"abstraction larger than max_nodes={max_nodes}")
+            raise GraphTooLarge(f"abstraction R exceeds the budget of {max_nodes} nodes")
         frontier = nxt
     return Abstraction(g, v0)

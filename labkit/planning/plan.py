@@ -146,14 +146,14 @@ class PlanResult:
     @property
     def cost(self) -> float | None:
         """The plan's cost, ``None`` when no plan was found."""
-        return self.plan.cost if self.plan else None
+        return self.plan.cost if self.plan is not None else None
 
     def to_json(self) -> dict:
         """The ``labkit plan --json`` object (keys listed in the issue, plus context)."""
         return {
             "found": self.found, "task": self.task, "formula": self.formula,
             "method": self.method, "cost_kind": self.cost_kind, "heuristic": self.heuristic,
-            "plan": self.plan.to_json() if self.plan else [],
+            "plan": self.plan.to_json() if self.plan is not None else [],
             "cost": self.cost, "abstraction_nodes": self.abstraction_nodes,
             "product_nodes": self.product_nodes, "expanded": self.expanded,
             "seconds": self.seconds, "labels": dict(self.labels),

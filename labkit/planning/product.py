@@ -21,15 +21,15 @@ import math
 from dataclasses import dataclass, field
 
 from labkit.errors import LabkitError
-from labkit.planning.abstraction import initial_node, star, successors
+from labkit.planning.abstraction import GraphTooLarge, initial_node, star, successors
 from labkit.planning.labeling import letter_function
 from labkit.planning.scene import INTER
 
 COSTS = ("unit", "metric")
 
 
-class ProductTooLarge(LabkitError):
-    """The explicit product exceeded its node budget."""
+ProductTooLarge = GraphTooLarge
+"""The explicit product (or the R it is built from) exceeded its node budget."""
 
 
 @dataclass(frozen=True)
@@ -135,7 +135,12 @@ class Product:
         if self.cost == "unit":
             return edges
         c = self.min_travel()
-        return lambda p: (edges(p) // 2) * c
+
+        def metric(p):
+            n = edges(p)
+            return n if n == math.inf else (n // 2) * c
+
+        return metric
 
 
 def _distances(dfa) -> dict:

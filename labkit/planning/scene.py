@@ -212,8 +212,10 @@ class Scene:
         for ap in sorted(aps):
             obj, sep, lab = ap.partition("@")
             if not sep:
-                raise SceneError(f"{where}: proposition {ap!r} is not of the form object@label"
-                                 f"{_suggest(ap, self.propositions() + tuple(self.tasks))}")
+                tasks = ", ".join(self.tasks) or "none"
+                raise SceneError(f"{where}: {ap!r} is neither a task of this scene (tasks: {tasks}) "
+                                 f"nor a proposition object@label"
+                                 f"{_suggest(ap, tuple(self.tasks) + self.propositions())}")
             if obj not in self.object_names:
                 raise SceneError(f"{where}: unknown object {obj!r} in {ap!r}"
                                  f"{_suggest(obj, self.object_names)}")

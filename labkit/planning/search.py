@@ -22,6 +22,8 @@ import heapq
 import itertools
 from dataclasses import dataclass, field
 
+INF = float("inf")
+
 
 @dataclass(frozen=True)
 class SearchResult:
@@ -84,7 +86,9 @@ def best_first(start, successors, is_goal, heuristic=None, max_nodes: int | None
             if old is None or new < old:
                 g[succ] = new
                 parent[succ] = node
-                push(queue, (new + h(succ), -new, next(tie), succ))
+                f = new + h(succ)
+                if f != INF:                               # h = inf: no goal beyond succ
+                    push(queue, (f, -new, next(tie), succ))
         if max_nodes is not None and len(g) > max_nodes:
             break
     return SearchResult(None, None, expanded, len(g), g)
