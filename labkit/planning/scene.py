@@ -53,7 +53,6 @@ INTER = "inter"
 
 DEFAULT_SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "assistive.toml"
 
-_AP = re.compile(r"([A-Za-z_][A-Za-z0-9_\-]*)@([A-Za-z_][A-Za-z0-9_\-]*)")
 
 
 @dataclass(frozen=True)
@@ -428,9 +427,17 @@ def _validate(scene: Scene) -> None:
         for loc in scene.locations:  # any object may be placed in any region
             if max(obj.size[:2]) > max(loc.size[:2]) or min(obj.size[:2]) > min(loc.size[:2]):
                 raise SceneError(f"{where}: {obj.name!r} does not fit region {loc.name!r}")
+    from labkit.errors import LabkitError
+    from labkit.ltl import check_cosafe, parse
+
     for task, text in scene.tasks.items():
-        for obj, lab in _AP.findall(text):
-            scene.check_propositions([f"{obj}@{lab}"], f"tasks.{task}")
+        try:
+            formula = check_cosafe(parse(text))
+        except SceneError:
+            raise
+        except LabkitError as exc:
+            raise SceneError(f"tasks.{task}: {exc}") from None
+        scene.check_propositions(formula.aps, f"tasks.{task}")
 
 
 def load_scene(path=None) -> Scene:

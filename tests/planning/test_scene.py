@@ -96,6 +96,8 @@ BAD = [
     ("position = [0.0, -0.02, 1.05]", "position = [0.0, -0.02, 2.5]", r"inter\.position.*reach"),
     ('task1 = "', 'task1 = 3 #"', r"tasks\.task1.*formula string"),
     ("\n[table]\n", "\n[table\n", r"malformed TOML"),
+    ("X E meat@pers)", "X E meat@pers", r"tasks\.task1.*position"),
+    ("task1 = \"E(", "task1 = \"G(", r"tasks\.task1.*co-safe"),
 ]
 
 
