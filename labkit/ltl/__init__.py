@@ -8,6 +8,7 @@ From text to automaton::
     progress(formula, letter)       progression.py
     to_dfa(formula, exclusive)      automata.py   (minimal DFA, guards)
     DFA.to_hoa(), from_hoa(text)    hoa.py        (HOA v1, Spot-readable)
+    all_words, difference           samples.py    (short words, semantic comparison)
 
 Drawing lives in :mod:`labkit.ltl.draw` (imports matplotlib; not imported here).
 
@@ -19,6 +20,7 @@ from labkit.ltl.automata import DFA, from_edges, minimize, to_dfa
 from labkit.ltl.cosafe import check_cosafe, cosafe_violation, is_cosafe, nnf
 from labkit.ltl.hoa import from_hoa, to_hoa
 from labkit.ltl.progression import progress, progress_word
+from labkit.ltl.samples import all_letters, all_words, difference, random_formula
 from labkit.ltl.semantics import as_letter, holds
 from labkit.ltl.syntax import (
     FALSE, TRUE, And, Const, Equiv, Finally, Formula, Globally, Implies, Next, Not, Or, Prop,
@@ -31,5 +33,5 @@ __all__ = [
     "TRUE", "FALSE", "conj", "disj", "neg", "to_latex", "to_spot",
     "nnf", "is_cosafe", "check_cosafe", "cosafe_violation", "holds", "as_letter",
     "progress", "progress_word", "DFA", "to_dfa", "minimize", "from_edges",
-    "to_hoa", "from_hoa",
+    "to_hoa", "from_hoa", "all_letters", "all_words", "random_formula", "difference",
 ]

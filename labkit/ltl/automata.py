@@ -55,7 +55,9 @@ from labkit.ltl.syntax import (
     conj, disj, neg, parse, to_spot,
 )
 
-__all__ = ["DFA", "to_dfa", "minimize", "from_edges"]
+__all__ = ["DFA", "to_dfa", "minimize", "from_edges", "MAX_STATES"]
+
+MAX_STATES = 200_000   # progression states explored by to_dfa before it gives up
 
 
 # --------------------------------------------------------------------------- decision diagrams
@@ -242,6 +244,44 @@ def _advance(f: Formula) -> Formula:
     if t is Or:
         return disj(*(_advance(a) for a in f.args))
     return f
+
+
+def _dnf(f: Formula, memo: dict) -> frozenset:
+    """``f`` as a set of clauses (frozensets of non-Boolean subformulas), absorbed."""
+    r = memo.get(f)
+    if r is not None:
+        return r
+    t = type(f)
+    if t is Const:
+        r = frozenset((frozenset(),)) if f.value else frozenset()
+    elif t is Or:
+        r = _absorb(set().union(*(_dnf(a, memo) for a in f.args)))
+    elif t is And:
+        clauses = {frozenset()}
+        for a in f.args:
+            clauses = _absorb({c | d for c in clauses for d in _dnf(a, memo)})
+        r = frozenset(clauses)
+    else:
+        r = frozenset((frozenset((f,)),))
+    memo[f] = r
+    return r
+
+
+def _absorb(clauses) -> frozenset:
+    """Drop contradictory clauses (``a`` with ``!a``) and clauses that contain another."""
+    keep = []
+    for c in sorted(clauses, key=len):
+        if any(isinstance(x, Not) and x.arg in c for x in c):
+            continue
+        if not any(d <= c for d in keep):
+            keep.append(c)
+    return frozenset(keep)
+
+
+def _normal(f: Formula, memo: dict) -> Formula:
+    """A canonical disjunctive normal form. Its atoms come from the finite closure of the
+    formula, so the set of normal forms (hence of states) is finite."""
+    return disj(*(conj(*c) for c in _dnf(f, memo)))
 
 
 def _ends_here(f: Formula) -> bool:
@@ -609,10 +649,14 @@ def to_dfa(formula, exclusive=None) -> DFA:
     keys: list = []
     roots: list = []
     built: dict = {}
+    dnf_memo: dict = {}
 
     def state(key):
         s = ids.get(key)
         if s is None:
+            if len(keys) >= MAX_STATES:
+                raise AutomatonError(f"{formula}: more than {MAX_STATES} states before "
+                                     f"minimisation; the formula is too large to translate")
             s = ids[key] = len(keys)
             keys.append(key)
         return s
@@ -622,7 +666,7 @@ def to_dfa(formula, exclusive=None) -> DFA:
         if r is None:
             present = cof.present(f)
             if not present:
-                r = ~state((_advance(f), _ends_here(f)))
+                r = ~state((_normal(_advance(f), dnf_memo), _ends_here(f)))
             else:
                 var = min(present)
                 lo, hi = cof.split(f, var)
@@ -630,7 +674,7 @@ def to_dfa(formula, exclusive=None) -> DFA:
             built[f] = r
         return r
 
-    state((phi, False))
+    state((_normal(phi, dnf_memo), False))
     unrolled: dict = {}
     while len(roots) < len(keys):
         psi = keys[len(roots)][0]

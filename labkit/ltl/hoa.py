@@ -128,8 +128,8 @@ class _Reader:
         self.i += 1
         return v
 
-    def fail(self, msg):
-        raise AutomatonError(f"HOA line {self.tok[2]}: {msg}")
+    def fail(self, msg, line=None):
+        raise AutomatonError(f"HOA line {line or self.tok[2]}: {msg}")
 
     def int(self, what):
         return int(self.take("int", what))
@@ -217,9 +217,10 @@ def from_hoa(text: str):
     if r.tok[1] != "HOA:":
         r.fail("a HOA automaton starts with 'HOA: v1'")
     r.take()
+    line = r.tok[2]
     version = r.take("ident", "a version such as v1")
     if version != "v1":
-        r.fail(f"unsupported HOA version {version}")
+        r.fail(f"unsupported HOA version {version}", line)
     n_states, start, aps, aliases, acceptance, name = None, [], None, {}, None, None
     exclusive_idx = []
     while r.tok[0] == "header":
@@ -314,11 +315,12 @@ def from_hoa(text: str):
                 r.take()
                 guard = r.label(aps, aliases)
                 r.take("]", "']'")
+            dline = r.tok[2]
             d = r.int("a target state")
             if r.tok[1] == "&":
                 r.fail("alternating automata (universal edges) are not supported")
             if not 0 <= d < n_states:
-                r.fail(f"edge {s} -> {d}: state {d} is out of range (States: {n_states})")
+                r.fail(f"edge {s} -> {d}: state {d} is out of range (States: {n_states})", dline)
             if r.tok[1] == "{":
                 r.fail(f"edge {s} -> {d}: transition-based acceptance is not supported; "
                        f"convert with autfilt --sbacc")
