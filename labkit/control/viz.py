@@ -19,6 +19,7 @@ import numpy as np  # noqa: E402
 from labkit.control.controller import Controller, Goal, simulate  # noqa: E402
 from labkit.control.distances import point_line_distance, point_plane_distance, point_point_distance  # noqa: E402
 from labkit.control.geometry import Cylinder, Plane, Region  # noqa: E402
+from labkit.control.vfi import semi_cylinder_rows  # noqa: E402
 from labkit.robot import jaco, planar  # noqa: E402
 
 # ----------------------------------------------------------------------------- teaching scenes
@@ -47,15 +48,18 @@ def jaco_goal(height: float = 0.12) -> Goal:
     return Goal(Region([-0.05, -0.42, 0.1], [0.14, 0.14, 0.2], name="target"), height, keep_out, cylinders)
 
 
-def planar_run(eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, duration: float = 8.0) -> dict:
+def planar_run(eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, duration: float = 4.0,
+               backend: str = "osqp") -> dict:
     """A closed-loop run of the planar arm to :func:`planar_goal` (kinematic, dt = 10 ms)."""
-    ctl = Controller(planar(), eta=eta, lam=lam, d_safe=d_safe, point_down=False, max_approach=0.3)
+    ctl = Controller(planar(), eta=eta, lam=lam, d_safe=d_safe, point_down=False, max_approach=0.3,
+                     backend=backend)
     return simulate(ctl, PLANAR_Q0, planar_goal(), duration, dt=0.01)
 
 
-def jaco_run(eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, duration: float = 8.0) -> dict:
+def jaco_run(eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, duration: float = 8.0,
+             backend: str = "osqp") -> dict:
     """A closed-loop run of the kinematic JACO to :func:`jaco_goal` (dt = 10 ms)."""
-    ctl = Controller(jaco(), eta=eta, lam=lam, d_safe=d_safe)
+    ctl = Controller(jaco(), eta=eta, lam=lam, d_safe=d_safe, backend=backend)
     return simulate(ctl, JACO_Q0, jaco_goal(), duration, dt=0.01)
 
 
@@ -230,6 +234,29 @@ def fig_semi_infinite_cylinder():
     return fig
 
 
+def fig_cylinder_switch():
+    """Stage 5: which rows of a semi-infinite cylinder are on (eq. 6), over the x-z plane."""
+    cyl = PLANAR_CYLINDER
+    x, z = np.meshgrid(np.linspace(0.3, 0.95, 131), np.linspace(-0.1, 0.6, 141))
+    pts = np.stack([x.ravel(), np.zeros(x.size), z.ravel()], axis=1)
+    code = np.empty(len(pts))
+    eye = np.eye(3)
+    for i, p in enumerate(pts):
+        W, _ = semi_cylinder_rows(*point_line_distance(p, eye, cyl.axis.point, cyl.axis.direction),
+                                  cyl.radius**2, *point_plane_distance(p, eye, cyl.top.normal, cyl.top.offset), 1.0)
+        code[i] = np.any(W[0] != 0) + 2 * np.any(W[1] != 0)
+    fig, ax = plt.subplots(figsize=(6, 5))
+    cmap = matplotlib.colors.ListedColormap(["white", "tab:purple", "tab:orange", "tab:red"])
+    ax.pcolormesh(x, z, code.reshape(x.shape), cmap=cmap, vmin=-0.5, vmax=3.5, shading="auto", alpha=0.55)
+    ax.add_patch(plt.Rectangle((cyl.axis.point[0] - cyl.radius, -0.1), 2 * cyl.radius, cyl.top.offset + 0.1,
+                               fill=False, lw=2, ec="k"))
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c, alpha=0.55) for c in cmap.colors]
+    ax.legend(handles, ["no row", "side row on (below top)", "top row on (within radius)", "both (inside)"],
+              fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    ax.set(aspect="equal", xlabel="x (m)", ylabel="z (m)", title="semi-infinite cylinder: the switch of eq. (6)")
+    return fig
+
+
 def fig_planar_response():
     """Stage 6: eq. (2) on the planar arm: task error, clearances and active rows (eta 2, lambda 0.01, d_safe 0.02)."""
     return plot_response(planar_run(), eta=2.0, title="planar arm, eq. (2)", show_down=False)
@@ -269,6 +296,7 @@ FIGURES = {
     "vfi-planar-distances": fig_planar_distances,
     "vfi-jacobian-check": fig_jacobian_check,
     "vfi-semi-infinite-cylinder": fig_semi_infinite_cylinder,
+    "vfi-cylinder-switch": fig_cylinder_switch,
     "controller-planar-response": fig_planar_response,
     "controller-planar-path": fig_planar_path,
     "controller-jaco-response": fig_jaco_response,
