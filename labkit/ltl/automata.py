@@ -394,6 +394,12 @@ class DFA:
         """``successors[s]``: the states reachable from s in one letter, in order."""
         return tuple(tuple(sorted(_leaves(self.nodes, r))) for r in self.roots)
 
+    @cached_property
+    def n_letter_classes(self) -> int:
+        """The disjoint letter cubes of all states' decision diagrams: the work of the
+        construction per state, compared with ``2^len(ap)`` letters listed one by one."""
+        return sum(1 for r in self.roots for _ in _paths(self.nodes, r))
+
     @property
     def n_edges(self) -> int:
         """The number of (source, target) pairs with at least one letter (Spot's edges)."""
