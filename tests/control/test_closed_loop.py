@@ -2,8 +2,8 @@
 
 50 random start poses (around a gripper-down pose, +-0.5 rad per joint) to random target
 regions at random heights. Stated time: within T = 10 s the end effector is inside the
-region's lateral faces, within 1 cm of the target height and within 0.05 rad of pointing
-down. Known limitation of a local controller: from a few starts the arm folds into the
+region's lateral faces, within 1 cm of the target height (or of the table's margin, for
+targets drawn below it) and within 0.05 rad of pointing down. Known limitation of a local controller: from a few starts the arm folds into the
 J3 limit next to the base (book/pen regions) and stops there, feasibly but short of the
 height; those runs must end at a joint limit and are at most 3 of 50.
 """
@@ -11,11 +11,15 @@ import numpy as np
 
 from labkit.control import Controller, simulate
 
-T, DT, ETA = 10.0, 0.02, 2.0
+T, DT, ETA = 10.0, 0.01, 2.0
 
 
-def reached(goal):
-    return lambda r: (goal.region.contains(r.position) and abs(r.task_error) < 0.01 and r.down_error < 0.05)
+def reached(goal, floor):
+    """Inside the region, within 1 cm of the height (or of the table margin ``floor`` if the
+    height lies below it: the table row must win), gripper within 0.05 rad of down."""
+    target = max(goal.height, floor)
+    return lambda r: (goal.region.contains(r.position) and abs(r.position[2] - target) < 0.01
+                      and r.down_error < 0.05)
 
 
 def start_pose(paper, goal, rng, ctl):
@@ -37,10 +41,13 @@ def test_fifty_random_start_poses_reach_random_regions_safely(paper):
     ctl = Controller(paper.arm, eta=ETA, lam=0.01, d_safe=0.02)
     arm, names = paper.arm, paper.scene.location_names
     times, stuck, worst_keep_out, worst_envelope = [], [], 0.0, 0.0
+    closest, active_runs = np.inf, 0
     for trial in range(50):
-        goal = paper.goal(names[rng.integers(len(names))], paper.top + rng.uniform(0.08, 0.20))
+        # Some heights lie below the table's margin (d_safe): then the table row must stop the hand.
+        goal = paper.goal(names[rng.integers(len(names))], paper.top + rng.uniform(-0.03, 0.20))
+        done = reached(goal, paper.top + 0.02)
         q0 = start_pose(paper, goal, rng, ctl)
-        log = simulate(ctl, q0, goal, T, dt=DT, until=reached(goal))
+        log = simulate(ctl, q0, goal, T, dt=DT, until=done)
         q, qdot, c = log["q"], log["qdot"], log["clearance"]
         # Joint position and velocity limits hold at every step.
         assert np.all(q >= arm.q_min - 1e-9) and np.all(q <= arm.q_max + 1e-9)
@@ -51,11 +58,13 @@ def test_fifty_random_start_poses_reach_random_regions_safely(paper):
         planes = c[:, 4:n_planes]
         zones = np.maximum(c[:, n_planes:n_planes + k], c[:, n_planes + k:])
         worst_keep_out = max(worst_keep_out, -planes.min(), -zones.min() if k else 0.0)
+        closest = min(closest, planes.min(), zones.min() if k else np.inf)
+        active_runs += bool(log["active"][:, 4:].any())
         # VFI promise: no faster than exponential approach, d(t) >= d(0) (1 - eta dt)^k.
         steps = np.arange(len(planes))[:, None]
         envelope = np.maximum(planes[0], 0.0) * (1 - ETA * DT) ** steps
         worst_envelope = max(worst_envelope, (envelope - planes).max())
-        if reached(goal)(ctl.step(q[-1] + DT * qdot[-1], goal)) or len(q) < T / DT:
+        if done(ctl.step(q[-1] + DT * qdot[-1], goal)) or len(q) < T / DT:
             times.append(log["t"][-1] + DT)
         else:
             at_limit = np.any(np.isclose(q[-1], arm.q_min, atol=0.02) | np.isclose(q[-1], arm.q_max, atol=0.02))
@@ -66,5 +75,7 @@ def test_fifty_random_start_poses_reach_random_regions_safely(paper):
     assert len(stuck) <= 3 and set(stuck) <= {"book", "pen"}, stuck
     assert max(times) <= T
     print(f"\nreached {len(times)}/50, median {np.median(times):.2f} s, max {max(times):.2f} s; "
-          f"stuck at J3 limit: {stuck}; worst keep-out violation {worst_keep_out * 1e3:.3f} mm; "
+          f"stuck at J3 limit: {stuck}; worst keep-out violation {worst_keep_out * 1e3:.3f} mm "
+          f"(closest {closest * 1e3:.2f} mm, keep-out rows active in {active_runs} runs); "
           f"worst envelope excess {worst_envelope:.2e} m")
+    assert active_runs >= 10  # the safety rows were really exercised
