@@ -49,6 +49,7 @@ from functools import cached_property
 
 from labkit.errors import AutomatonError
 from labkit.ltl.cosafe import check_cosafe, nnf
+from labkit.ltl.progression import normal_form as _normal
 from labkit.ltl.semantics import as_letter
 from labkit.ltl.syntax import (
     FALSE, TRUE, And, Const, Finally, Formula, Next, Not, Or, Prop, StrongRelease, Until,
@@ -244,44 +245,6 @@ def _advance(f: Formula) -> Formula:
     if t is Or:
         return disj(*(_advance(a) for a in f.args))
     return f
-
-
-def _dnf(f: Formula, memo: dict) -> frozenset:
-    """``f`` as a set of clauses (frozensets of non-Boolean subformulas), absorbed."""
-    r = memo.get(f)
-    if r is not None:
-        return r
-    t = type(f)
-    if t is Const:
-        r = frozenset((frozenset(),)) if f.value else frozenset()
-    elif t is Or:
-        r = _absorb(set().union(*(_dnf(a, memo) for a in f.args)))
-    elif t is And:
-        clauses = {frozenset()}
-        for a in f.args:
-            clauses = _absorb({c | d for c in clauses for d in _dnf(a, memo)})
-        r = frozenset(clauses)
-    else:
-        r = frozenset((frozenset((f,)),))
-    memo[f] = r
-    return r
-
-
-def _absorb(clauses) -> frozenset:
-    """Drop contradictory clauses (``a`` with ``!a``) and clauses that contain another."""
-    keep = []
-    for c in sorted(clauses, key=len):
-        if any(isinstance(x, Not) and x.arg in c for x in c):
-            continue
-        if not any(d <= c for d in keep):
-            keep.append(c)
-    return frozenset(keep)
-
-
-def _normal(f: Formula, memo: dict) -> Formula:
-    """A canonical disjunctive normal form. Its atoms come from the finite closure of the
-    formula, so the set of normal forms (hence of states) is finite."""
-    return disj(*(conj(*c) for c in _dnf(f, memo)))
 
 
 def _ends_here(f: Formula) -> bool:

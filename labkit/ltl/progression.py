@@ -4,8 +4,8 @@
 word u, ``A·u`` satisfies φ exactly when u satisfies ``progress(φ, A)``. Reading a
 whole word letter by letter gives the states of the DFA (:func:`labkit.ltl.to_dfa`).
 The rules follow the expansion laws ``F φ = φ | X F φ`` and
-``φ U ψ = ψ | (φ & X(φ U ψ))``; Boolean structure is simplified on the way (flattened,
-sorted, ``true``/``false`` folded), which keeps the set of reachable formulas finite.
+``φ U ψ = ψ | (φ & X(φ U ψ))``; the result is put in a disjunctive normal form over
+subformulas (:func:`normal_form`), which keeps the set of reachable formulas finite.
 
 >>> phi1 = parse("F(pmh & psp & X F pmp)")
 >>> print(progress(phi1, {"pmh"}))
@@ -23,7 +23,7 @@ from labkit.ltl.syntax import (
     Release, StrongRelease, Until, WeakUntil, Xor, conj, disj, neg, parse,
 )
 
-__all__ = ["progress", "progress_word"]
+__all__ = ["progress", "progress_word", "normal_form"]
 
 
 def progress(formula: Formula, letter) -> Formula:
@@ -47,7 +47,7 @@ def progress(formula: Formula, letter) -> Formula:
     >>> print(progress(parse("X c & F d"), set()))
     c & F d
     """
-    return _prog(formula, as_letter(letter))
+    return normal_form(_prog(formula, as_letter(letter)))
 
 
 def progress_word(formula: Formula, word) -> Formula:
@@ -89,3 +89,48 @@ def _prog(f: Formula, a: frozenset) -> Formula:
     if t in (Release, StrongRelease):  # right now, and left now or the same again later
         return conj(right, disj(left, f))
     raise TypeError(f"not a formula node: {f!r}")
+
+
+def _dnf(f: Formula, memo: dict) -> frozenset:
+    """``f`` as a set of clauses (frozensets of non-Boolean subformulas), absorbed."""
+    r = memo.get(f)
+    if r is not None:
+        return r
+    t = type(f)
+    if t is Const:
+        r = frozenset((frozenset(),)) if f.value else frozenset()
+    elif t is Or:
+        r = _absorb(set().union(*(_dnf(a, memo) for a in f.args)))
+    elif t is And:
+        clauses = {frozenset()}
+        for a in f.args:
+            clauses = _absorb({c | d for c in clauses for d in _dnf(a, memo)})
+        r = frozenset(clauses)
+    else:
+        r = frozenset((frozenset((f,)),))
+    memo[f] = r
+    return r
+
+
+def _absorb(clauses) -> frozenset:
+    """Drop contradictory clauses (``a`` with ``!a``) and clauses that contain another."""
+    keep = []
+    for c in sorted(clauses, key=len):
+        if any(isinstance(x, Not) and x.arg in c for x in c):
+            continue
+        if not any(d <= c for d in keep):
+            keep.append(c)
+    return frozenset(keep)
+
+
+def normal_form(f: Formula, memo: dict | None = None) -> Formula:
+    """A canonical disjunctive normal form over the non-Boolean subformulas (absorbed).
+
+    Progressed formulas are Boolean combinations of subformulas of the original one
+    (and of their ``X`` arguments); in this normal form there are finitely many of them,
+    so exploring by progression terminates.
+
+    >>> print(normal_form(parse("(F a | b) & (F a | c) & F a")))
+    F a
+    """
+    return disj(*(conj(*c) for c in _dnf(f, {} if memo is None else memo)))
