@@ -144,6 +144,7 @@ class _GoalArrays:
     directions: np.ndarray  # (c, 3)
     R2: np.ndarray          # squared radii (c,)
     R: np.ndarray           # radii (c,)
+    planes_on: np.ndarray   # (n_planes,) True: plane rows are never switched off
     names: tuple
 
     @classmethod
@@ -152,7 +153,8 @@ class _GoalArrays:
         normals, offsets = plane_stack(planes + tuple(c.top for c in goal.cylinders))
         floors = np.concatenate([np.full(4, -max_approach), np.full(len(goal.keep_out), -np.inf)])
         points, directions, R2, _, _ = cylinder_stack(goal.cylinders)
-        return cls(normals, offsets, len(planes), floors, points, directions, R2, np.sqrt(R2), goal.row_names())
+        return cls(normals, offsets, len(planes), floors, points, directions, R2, np.sqrt(R2),
+                   np.ones(len(planes), dtype=bool), goal.row_names())
 
 
 class Controller:
@@ -177,6 +179,7 @@ class Controller:
                                f"got eta={eta}, lam={lam}, d_safe={d_safe}, max_approach={max_approach}, w_down={w_down}")
         self.arm, self.eta, self.lam, self.d_safe = arm, float(eta), float(lam), float(d_safe)
         self.backend, self.point_down, self.w_down = backend, bool(point_down), float(w_down)
+        self._sqrt_w_down = float(np.sqrt(self.w_down))
         self.eta_joint = self.eta if eta_joint is None else float(eta_joint)
         self.max_approach = float(max_approach)
         if backend not in BACKENDS:
@@ -202,7 +205,7 @@ class Controller:
         Returns ``(qp, info)`` with ``info = (task_error, down_error, position, clearance, on)``.
         """
         q = np.asarray(q, dtype=float)
-        if q.shape != (self.arm.n,) or not np.all(np.isfinite(q)):
+        if q.shape != (self.arm.n,) or not np.isfinite(q).all():
             raise ControlError(f"q must be {self.arm.n} finite joint angles, got {q!r}")
         arrays = self._arrays_of(goal)
         pose, jac = self.arm.kinematics(q) if kinematics is None else kinematics
@@ -212,14 +215,14 @@ class Controller:
         # Eq. (3): region faces (demand capped at max_approach) and keep-out planes.
         W, w = keep_out(d[:n_planes], J_d[:n_planes], self.d_safe, eta)
         np.maximum(w, arrays.floors, out=w)
-        clearance, on = d - self.d_safe, np.ones(len(d), dtype=bool)
+        clearance, on = d - self.d_safe, arrays.planes_on
         if len(arrays.R):  # eq. (4)-(6)
             d_top = d[n_planes:]
             D, J_D = point_line_distance(p, J_t, arrays.points, arrays.directions)
             W_cyl, w_cyl = semi_cylinder_rows(D, J_D, arrays.R2, d_top, J_d[n_planes:], eta)
             W, w = np.concatenate((W, W_cyl)), np.concatenate((w, w_cyl))
             clearance = np.concatenate((clearance[:n_planes], np.sqrt(D) - arrays.R, d_top))
-            on = np.concatenate((on[:n_planes], d_top < 0.0, D < arrays.R2))
+            on = np.concatenate((on, d_top < 0.0, D < arrays.R2))
         # Task (eq. 2, §3.3): x_tilde = z_ee - height, J its row; then the gripper-down term.
         x_tilde = p[2] - goal.height
         e_down, J_down = axis_alignment(pose[:3, :3], jac[3:])
@@ -227,7 +230,7 @@ class Controller:
         A, b = np.empty((rows, self.arm.n)), np.empty(rows)
         A[0], b[0] = J_t[2], eta * x_tilde
         if self.point_down:
-            s = np.sqrt(self.w_down)
+            s = self._sqrt_w_down
             A[1:], b[1:] = s * J_down, (s * eta) * e_down
         lower, upper = joint_box(self.arm, q, self.eta_joint)
         down = acos(min(1.0, max(-1.0, -float(pose[2, 2]))))

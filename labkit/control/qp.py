@@ -132,7 +132,6 @@ class OsqpQP:
         self._ax = np.ones((n, m + 1))  # Ax in CSC order: row j = column j of A
         self._l = np.full(m + n, -osqp.constant("OSQP_INFTY"))
         self._u = np.zeros(m + n)
-        self._diag = np.arange(n)
         self.solver = osqp.OSQP()
         self.solver.setup(P, np.zeros(n), A, self._l, np.ones(m + n), verbose=False,
                           eps_abs=eps, eps_rel=eps, polishing=True, warm_starting=True,
@@ -146,7 +145,7 @@ class OsqpQP:
         """Update P, q, A, l, u in place and solve from the previous solution."""
         t0 = time.perf_counter()
         H = qp.A.T @ qp.A
-        H[self._diag, self._diag] += qp.lam
+        H.flat[:: len(H) + 1] += qp.lam  # + lam I
         f = qp.A.T @ qp.b
         if qp.lam > 0:
             # If the unconstrained minimiser -H^-1 f satisfies every row it is the optimum

@@ -169,16 +169,15 @@ class SerialArm:
         t0, t1, t2 = self._tool_p
         px, py, pz = (p0 + r00 * t0 + r01 * t1 + r02 * t2, p1 + r10 * t0 + r11 * t1 + r12 * t2,
                       p2 + r20 * t0 + r21 * t1 + r22 * t2)
-        cols = [[], [], [], [], [], []]  # rows of J: vx, vy, vz, wx, wy, wz
+        columns = []  # column i: [z_i x (p - o_i); z_i] with z_i, o_i the axis and origin of frame i-1
         for frame, sign in zip(chain, self._signs):
             zx, zy, zz = sign * frame[2], sign * frame[6], sign * frame[10]
             rx, ry, rz = px - frame[3], py - frame[7], pz - frame[11]
-            for row, value in zip(cols, (zy * rz - zz * ry, zz * rx - zx * rz, zx * ry - zy * rx, zx, zy, zz)):
-                row.append(value)
+            columns.append((zy * rz - zz * ry, zz * rx - zx * rz, zx * ry - zy * rx, zx, zy, zz))
         end = np.empty((4, 4))
         end[:3] = np.array(chain[-1]).reshape(3, 4) @ self.tool
         end[3] = (0.0, 0.0, 0.0, 1.0)
-        return end, np.array(cols)
+        return end, np.array(columns).T.copy()
 
     def within_limits(self, q, tol: float = 0.0) -> bool:
         """True when every joint of ``q`` lies in ``[q_min - tol, q_max + tol]``."""
