@@ -62,8 +62,27 @@ def describe(value, limit: int = 120) -> str:
             return f"array of shape {value.shape}: {text}"[:limit]
     except ImportError:  # pragma: no cover - numpy is a dependency
         pass
-    text = repr(value)
+    text = _repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _repr(value, depth: int = 0) -> str:
+    """``repr`` with sets in sorted order, so that feedback does not depend on hashing."""
+    if depth > 20:
+        return "..."
+    d = depth + 1
+    if isinstance(value, (set, frozenset)):
+        inner = ", ".join(sorted(_repr(v, d) for v in value))
+        if isinstance(value, frozenset):
+            return f"frozenset({{{inner}}})" if value else "frozenset()"
+        return f"{{{inner}}}" if value else "set()"
+    if isinstance(value, list):
+        return "[" + ", ".join(_repr(v, d) for v in value) + "]"
+    if isinstance(value, tuple) and type(value) is tuple:
+        return "(" + ", ".join(_repr(v, d) for v in value) + ("," if len(value) == 1 else "") + ")"
+    if isinstance(value, dict) and type(value) is dict:
+        return "{" + ", ".join(f"{_repr(k, d)}: {_repr(v, d)}" for k, v in value.items()) + "}"
+    return repr(value)
 
 
 def _is_seq(x) -> bool:
@@ -247,6 +266,8 @@ class Case:
     expect: Any = REFERENCE
     compare: Callable = equal
     weight: float = 1.0
+    each: tuple | None = None
+    raises: str | None = None
 
     @property
     def target(self) -> str:
@@ -259,6 +280,20 @@ def case(name: str, fn: str, *args, expect=REFERENCE, compare=None, weight: floa
     """A case that calls the student's function ``fn`` with ``args``/``kwargs``."""
     return Case(name, fn=fn, args=tuple(args), kwargs=kwargs, expect=expect,
                 compare=compare or equal, weight=weight)
+
+
+def each(name: str, fn: str, inputs, expect=REFERENCE, compare=None, weight: float = 1.0) -> Case:
+    """A case that calls ``fn(*args)`` for every ``args`` tuple of ``inputs`` (e.g. every
+    node of a small graph) and passes if every result is right; ``expect`` (default: the
+    reference on each input) is the list of expected results, ``compare`` compares one."""
+    inputs = tuple(tuple(a) for a in inputs)
+    return Case(name, fn=fn, each=inputs, expect=expect, compare=compare or equal, weight=weight)
+
+
+def raises(name: str, fn: str, *args, error: type = ValueError, weight: float = 1.0, **kwargs) -> Case:
+    """A case that passes if ``fn(*args, **kwargs)`` raises ``error`` (or a subclass)."""
+    return Case(name, fn=fn, args=tuple(args), kwargs=kwargs, expect=None, weight=weight,
+                raises=error.__name__)
 
 
 def value(name: str, var: str, expect=REFERENCE, compare=None, weight: float = 1.0) -> Case:
@@ -365,20 +400,32 @@ def prepare(ex: Exercise) -> Prepared:
             args, kwargs = wire.loads(wire.dumps(c.args)), wire.loads(wire.dumps(c.kwargs))
         except (TypeError, ValueError) as exc:
             raise GradingError(f"{where}: arguments cannot be sent to the sandbox ({exc})") from None
+        try:
+            inputs = None if c.each is None else wire.loads(wire.dumps(c.each))
+        except (TypeError, ValueError) as exc:
+            raise GradingError(f"{where}: inputs cannot be sent to the sandbox ({exc})") from None
         if c.expect is REFERENCE:
             spec = refs.get(c.target, refs.get(None))
             if spec is None:
                 raise GradingError(f"{where}: no expect= and no reference for {c.target!r}")
             try:
                 ref = resolve(spec)
-                want = ref(*args, **kwargs) if c.fn is not None else (ref() if callable(ref) else ref)
+                if inputs is not None:
+                    want = [ref(*a) for a in inputs]
+                elif c.fn is not None:
+                    want = ref(*args, **kwargs)
+                else:
+                    want = ref() if callable(ref) else ref
             except Exception as exc:
                 raise GradingError(f"{where}: the reference {spec} raised {type(exc).__name__}: {exc}") from exc
         else:
             want = c.expect
+        if inputs is not None and (not isinstance(want, (list, tuple)) or len(want) != len(inputs)):
+            raise GradingError(f"{where}: expect= needs one expected value per input")
         cases.append(c)
         calls.append({"fn": c.fn, "var": c.var, "args": wire.encode(tuple(c.args)),
-                      "kwargs": wire.encode(dict(c.kwargs))})
+                      "kwargs": wire.encode(dict(c.kwargs)),
+                      "each": None if c.each is None else wire.encode(c.each)})
         expected.append(want)
     if not cases:
         raise GradingError(f"{ex.module}: exercise {ex.id} has no cases")

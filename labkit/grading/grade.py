@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from labkit.errors import GradingError
+from labkit.grading.checks import describe
 
 
 @dataclass(frozen=True)
@@ -140,6 +141,24 @@ def _zero(prep, message: str) -> ExerciseResult:
                           tuple(CaseResult(c.name, False, message) for c in prep.cases), note=message)
 
 
+def _compare(compare, got, want):
+    try:
+        return compare(got, want)
+    except Exception as exc:  # a comparer that meets a value it did not expect
+        return f"returned {type(got).__name__}, which cannot be compared ({type(exc).__name__}: {exc})"
+
+
+def _compare_each(c, got, want):
+    """The verdict of an ``each`` case: every input's result must be right."""
+    if not isinstance(got, list) or len(got) != len(want):
+        return "the results did not come back as one per input"
+    wrong = [(k, v) for k, (g, w) in enumerate(zip(got, want)) if (v := _compare(c.compare, g, w))]
+    if not wrong:
+        return None
+    k, verdict = wrong[0]
+    return f"wrong for {len(wrong)} of {len(want)} inputs; for {describe(c.each[k])}: {verdict}"
+
+
 def judge(prep, run: dict, scanned=()) -> ExerciseResult:
     """Score one exercise from what its sandbox sent back (see the module docstring)."""
     from labkit.grading import wire
@@ -163,20 +182,27 @@ def judge(prep, run: dict, scanned=()) -> ExerciseResult:
         elif not msg.get("ok"):
             error = str(msg.get("error", ""))
             tail = last_lines(error)
-            if tail.splitlines()[-1:] and tail.splitlines()[-1].startswith("NotImplementedError"):
+            mro = msg.get("mro") or []
+            on = "" if msg.get("index") is None or c.each is None else \
+                f" on input {describe(c.each[msg['index']])}"
+            if "NotImplementedError" in mro[:1]:
                 results.append(CaseResult(c.name, False, "not implemented yet (raises NotImplementedError)"))
+            elif c.raises is not None and c.raises in mro:
+                results.append(CaseResult(c.name, True))
+            elif c.raises is not None:
+                results.append(CaseResult(c.name, False, f"raised {mro[0] if mro else 'an error'}, "
+                                                         f"expected a {c.raises}", tail))
             else:
-                results.append(CaseResult(c.name, False, "raised an error", tail))
+                results.append(CaseResult(c.name, False, f"raised an error{on}", tail))
+        elif c.raises is not None:
+            results.append(CaseResult(c.name, False, f"returned a value, expected a {c.raises} to be raised"))
         else:
             try:
                 got = wire.decode(msg.get("value"))
             except Exception as exc:  # a malformed value from the student's process
                 results.append(CaseResult(c.name, False, f"returned a value the grader cannot read ({exc})"))
                 continue
-            try:
-                verdict = c.compare(got, want)
-            except Exception as exc:
-                verdict = f"returned {type(got).__name__}, which cannot be compared ({type(exc).__name__}: {exc})"
+            verdict = _compare_each(c, got, want) if c.each is not None else _compare(c.compare, got, want)
             results.append(CaseResult(c.name, verdict is None, verdict or ""))
     seen = set()
     for i, r in enumerate(results):  # an error repeated case after case is quoted once

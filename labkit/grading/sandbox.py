@@ -211,11 +211,20 @@ def main() -> None:
     _send(fd, nonce, {"cell": True, "reference": sorted(used)})
     for i, call in enumerate(request["calls"]):
         used.clear()
+        index = None
         try:
             if call["fn"] is not None:
-                if not callable(namespace.get(call["fn"])):
+                fn = namespace.get(call["fn"])
+                if not callable(fn):
                     raise NameError(f"the exercise cell defines no function {call['fn']!r}")
-                result = namespace[call["fn"]](*wire.decode(call["args"]), **wire.decode(call["kwargs"]))
+                if call.get("each") is not None:
+                    result = []
+                    for k, args in enumerate(wire.decode(call["each"])):
+                        index = k
+                        result.append(fn(*args))
+                    index = None
+                else:
+                    result = fn(*wire.decode(call["args"]), **wire.decode(call["kwargs"]))
             else:
                 if call["var"] not in namespace:
                     raise NameError(f"the exercise cell defines no variable {call['var']!r}")
@@ -226,7 +235,8 @@ def main() -> None:
                 raise TypeError(f"the returned value cannot be sent to the grader ({exc})") from None
             _send(fd, nonce, {"case": i, "ok": True, "value": payload, "reference": sorted(used)})
         except BaseException as exc:
-            _send(fd, nonce, {"case": i, "ok": False, "error": _error_text(exc), "reference": sorted(used)})
+            _send(fd, nonce, {"case": i, "ok": False, "error": _error_text(exc), "index": index,
+                              "mro": [c.__name__ for c in type(exc).__mro__], "reference": sorted(used)})
     _send(fd, nonce, {"done": True})
     os._exit(0)
 

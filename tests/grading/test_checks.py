@@ -88,3 +88,8 @@ def test_prepare_errors_name_the_exercise_and_case():
 
     with pytest.raises(GradingError, match="exercise 99-empty has no cases"):
         checks.prepare(empty)
+
+
+def test_feedback_text_of_sets_does_not_depend_on_hashing():
+    assert checks.describe({"b", "a", ("c",)}) == "{'a', 'b', ('c',)}"
+    assert checks.describe([frozenset({3, 1}), set()]) == "[frozenset({1, 3}), set()]"
