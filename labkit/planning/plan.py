@@ -163,7 +163,8 @@ class PlanResult:
 
     def describe(self) -> str:
         """A human summary: the narrated plan, or the reason there is none."""
-        head = (f"task {self.task}: {self.formula}\n"
+        name = f"task {self.task}: " if self.task.isidentifier() else "task: "
+        head = (f"{name}{self.formula}\n"
                 f"DFA {self.dfa_states} states / {self.dfa_edges} edges; {self.method} search "
                 f"({self.heuristic if self.method == 'onthefly' else 'networkx Dijkstra'}), "
                 f"{self.cost_kind} cost: {self.product_nodes} product nodes, {self.expanded} "
