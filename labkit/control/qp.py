@@ -11,7 +11,8 @@ backends solve the same :class:`QP` and return a :class:`Solution` whose ``statu
   compiles it on the first solve only; it is solved by Clarabel (interior point).
 - :class:`OsqpQP` calls OSQP directly: a fixed sparsity pattern (dense ``W``, identity
   for the box) set up once, then ``update(Px=, q=, Ax=, l=, u=)`` and a warm-started
-  solve with ``eps = 1e-6`` and polishing.
+  solve with ``eps = 1e-6`` and polishing. If ADMM does not converge (max iterations,
+  rare), that QP is handed to the cvxpy backend.
 """
 from __future__ import annotations
 
@@ -77,10 +78,14 @@ class CvxpyQP:
 
     name = "cvxpy"
 
-    def __init__(self, n: int, k: int, m: int, solver: str = "CLARABEL"):
+    def __init__(self, n: int, k: int, m: int, solver: str = "CLARABEL", **options):
         import cvxpy as cp
 
         self._cp, self.shape, self.solver = cp, (n, k, m), solver
+        # Clarabel's default gap tolerance (1e-8) leaves q_dot uncertain by ~1e-4 along the
+        # flat directions of the cost (curvature lam = 0.01); 1e-10 pins it to ~1e-6.
+        self.options = dict(tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10) if solver == "CLARABEL" else {}
+        self.options.update(options)
         self.x = cp.Variable(n, name="qdot")
         self.A, self.b = cp.Parameter((k, n), name="A"), cp.Parameter(k, name="b")
         self.lam = cp.Parameter(nonneg=True, name="lam")
@@ -101,7 +106,7 @@ class CvxpyQP:
         if self.shape[2]:
             self.W.value, self.w.value = qp.W, qp.w
         try:
-            self.problem.solve(solver=self.solver)
+            self.problem.solve(solver=self.solver, **self.options)
         except cp.SolverError as exc:
             return Solution(None, "failed", f"cvxpy: {exc}", time.perf_counter() - t0)
         status = self.problem.status
@@ -137,6 +142,7 @@ class OsqpQP:
                           eps_abs=eps, eps_rel=eps, polishing=True, warm_starting=True,
                           max_iter=max_iter)
         self._ext = self.solver._solver
+        self._fallback = None
         self._solved = int(osqp.SolverStatus.OSQP_SOLVED)
         self._infeasible = {int(osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE),
                             int(osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE)}
@@ -170,7 +176,12 @@ class OsqpQP:
         if status in self._infeasible:
             return Solution(None, "infeasible", detail, time.perf_counter() - t0)
         if status != self._solved:
-            return Solution(None, "failed", detail, time.perf_counter() - t0)
+            # Rare (a few in 1000 random states): ADMM stalls near 1e-6 on a degenerate
+            # problem. Solve this one QP with the interior-point backend instead.
+            if self._fallback is None:
+                self._fallback = CvxpyQP(*self.shape)
+            sol = self._fallback.solve(qp)
+            return Solution(sol.x, sol.status, f"{detail}; fallback {sol.detail}", time.perf_counter() - t0)
         return _accept(qp, np.array(ext.solution.x), detail, t0)
 
 

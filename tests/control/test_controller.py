@@ -22,7 +22,7 @@ def random_states(paper, count, seed):
 def test_backends_agree_and_osqp_respects_every_row(paper):
     osqp_solvers, cvx_solvers = {}, {}
     worst_dx, worst_violation, active, compared = 0.0, 0.0, 0, 0
-    for qp in random_states(paper, 150, seed=5):
+    for qp in random_states(paper, 300, seed=5):
         shape = (6, qp.A.shape[0], qp.W.shape[0])
         a = osqp_solvers.setdefault(shape, OsqpQP(*shape)).solve(qp)
         b = cvx_solvers.setdefault(shape, CvxpyQP(*shape)).solve(qp)
@@ -33,7 +33,7 @@ def test_backends_agree_and_osqp_respects_every_row(paper):
         worst_dx = max(worst_dx, np.abs(a.x - b.x).max())
         worst_violation = max(worst_violation, qp.violation(a.x))
         active += int(np.any(qp.W @ a.x - qp.w > -1e-6))
-    assert compared >= 100 and active >= 30  # many states with active VFI rows
+    assert compared >= 250 and active >= 100  # many states with active VFI rows
     assert worst_dx <= 1e-4, worst_dx
     assert worst_violation <= 1e-4, worst_violation
 
