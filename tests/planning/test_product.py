@@ -29,7 +29,7 @@ def check_plan(scene, result):
 @st.composite
 def scenes_and_tasks(draw):
     n = draw(st.integers(1, 3))
-    k = draw(st.integers(n, 4))
+    k = draw(st.integers(n, 5) if n < 3 else st.integers(3, 5))
     labels = [draw(st.sampled_from("abc")) for _ in range(k)]
     scene = make_scene(n, k, labels=labels)
     props = [f"o{i}@{lab}" for i in range(n) for lab in sorted(set(labels))]
@@ -42,11 +42,16 @@ def scenes_and_tasks(draw):
             st.tuples(inner, inner).map(lambda t: f"({t[0]}) | ({t[1]})"),
             st.tuples(inner, inner).map(lambda t: f"({t[0]}) U ({t[1]})"))
 
-    formula = draw(st.recursive(lit, grow, max_leaves=4).map(lambda f: f"E({f})"))
+    pos = st.sampled_from(props)
+    goal = st.lists(pos, min_size=1, max_size=2, unique_by=lambda p: p.split("@")[0]).map(" & ".join)
+    chain = st.lists(goal, min_size=1, max_size=3).map(          # E(g1 & X E(g2 & X E g3))
+        lambda gs: "".join(f"E({g} & X " for g in gs[:-1]) + f"E({gs[-1]})" + ")" * (len(gs) - 1))
+    free = st.recursive(lit, grow, max_leaves=4).map(lambda f: f"E({f})")
+    formula = draw(st.one_of(free, chain, st.tuples(chain, free).map(lambda t: f"({t[0]}) & ({t[1]})")))
     return scene, formula
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes_and_tasks(), st.sampled_from(["unit", "metric"]))
 def test_all_methods_agree_on_random_scenes_and_tasks(case, cost):
     scene, formula = case
@@ -133,3 +138,16 @@ def test_search_on_explicit_graph_equals_networkx():
     fly = best_first(product.initial(), product.successors, product.is_accepting)
     assert mine.cost == fly.cost == plan_task(scene, "E(o0@l2 & X E o1@l0)", "explicit").cost
     assert abstraction(scene).n_nodes == len({v for v, _ in P})
+
+
+@pytest.mark.parametrize("n, k", [(2, 3), (3, 4), (3, 6)])
+def test_sorting_tasks_all_methods_agree(n, k):
+    """The scale study's cyclic sorting task needs a buffer location; every search agrees."""
+    from labkit.planning.experiments import sorting_task
+
+    scene = make_scene(n, k)
+    results = [plan_task(scene, sorting_task(n), method=m, heuristic=h) for m, h in METHODS]
+    assert len({r.cost for r in results}) == 1 and results[0].found
+    assert results[0].cost == 6 * (n + 1) - 1                   # n + 1 transfers, no final MOVE
+    for r in results:
+        check_plan(scene, r)
