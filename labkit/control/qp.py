@@ -101,13 +101,13 @@ class CvxpyQP:
     def solve(self, qp: QP) -> Solution:
         """Set the parameters and solve; statuses mapped to optimal / infeasible / failed."""
         cp, t0 = self._cp, time.perf_counter()
-        self.A.value, self.b.value, self.lam.value = qp.A, qp.b, qp.lam
-        self.lower.value, self.upper.value = qp.lower, qp.upper
-        if self.shape[2]:
-            self.W.value, self.w.value = qp.W, qp.w
         try:
+            self.A.value, self.b.value, self.lam.value = qp.A, qp.b, qp.lam
+            self.lower.value, self.upper.value = qp.lower, qp.upper
+            if self.shape[2]:
+                self.W.value, self.w.value = qp.W, qp.w
             self.problem.solve(solver=self.solver, **self.options)
-        except cp.SolverError as exc:
+        except (cp.SolverError, ValueError) as exc:  # ValueError: NaN/inf data
             return Solution(None, "failed", f"cvxpy: {exc}", time.perf_counter() - t0)
         status = self.problem.status
         if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):

@@ -79,15 +79,19 @@ def test_solver_failure_gives_a_safe_stop(paper, monkeypatch):
     assert r.status == "solver-failed" and np.array_equal(r.qdot, np.zeros(6)) and "NaN" in r.detail
 
 
-def test_osqp_failure_and_nan_are_reported_not_returned():
+def test_osqp_stall_falls_back_and_nan_is_reported_not_returned():
     rng = np.random.default_rng(0)
     W = rng.normal(size=(30, 6))
-    qp = QP(rng.normal(size=(4, 6)), rng.normal(size=4), 1e-3, W, W @ rng.normal(size=6) - 0.01,
-            -np.ones(6), np.ones(6))
-    sol = OsqpQP(6, 4, 30, max_iter=3).solve(qp)
-    assert sol.status in ("failed", "optimal") and (sol.x is None) == (sol.status != "optimal")
+    x0 = rng.uniform(-0.5, 0.5, 6)
+    qp = QP(rng.normal(size=(4, 6)), 5 * rng.normal(size=4), 1e-3, W, W @ x0 + 0.01, -np.ones(6), np.ones(6))
+    sol = OsqpQP(6, 4, 30, max_iter=3).solve(qp)  # ADMM cannot converge in 3 iterations
+    assert sol.status == "optimal" and "fallback" in sol.detail and qp.violation(sol.x) <= 1e-6
+    exact = CvxpyQP(6, 4, 30).solve(qp)
+    assert np.allclose(sol.x, exact.x, atol=1e-6)
     bad = QP(qp.A, qp.b * np.nan, 1e-3, W, qp.w, -np.ones(6), np.ones(6))
-    assert OsqpQP(6, 4, 30).solve(bad).x is None
+    for solver in (OsqpQP(6, 4, 30), CvxpyQP(6, 4, 30)):
+        sol = solver.solve(bad)
+        assert sol.x is None and sol.status == "failed"
 
 
 def test_relaxation_keeps_moving_when_the_region_demand_is_too_fast(paper):
