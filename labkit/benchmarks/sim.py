@@ -1,2 +1,77 @@
-"""Benchmarks of the sim stage (see labkit.bench)."""
-BENCHMARKS = {}
+"""Benchmarks of the sim stage (see labkit.bench): Task 2 on the simulated JACO.
+
+- ``sim_task2_headless``: Task 2 (eq. 8) planned, then executed headless with no frames;
+  simulated time over wall time of the execution, target >= 10x real time.
+- ``sim_task2_gif``: the same run rendering an overview frame every 20 control steps at
+  320x240 (``ER_TINY_RENDERER``), then the GIF written with Pillow: render time, write
+  time and their sum.
+"""
+from __future__ import annotations
+
+import statistics
+import time
+
+from labkit.benchmarks.timing import ratio_row, row
+
+
+def _run(frame_every: int = 0):
+    from labkit.planning import load_scene
+    from labkit.planning.plan import plan_task
+    from labkit.sim.executor import execute
+    from labkit.sim.world import build_world
+
+    scene = load_scene()
+    plan = plan_task(scene, "task2").plan
+    world = build_world(scene)
+    try:
+        t0 = time.perf_counter()
+        ex = execute(world, plan, frame_every=frame_every, frame_size=(320, 240))
+        wall = time.perf_counter() - t0
+    finally:
+        world.close()
+    if ex.error:
+        raise RuntimeError(f"task2 failed in the benchmark: {ex.error}")
+    return ex, wall
+
+
+def task2_headless(quick: bool) -> list:
+    """Task 2 headless: execution wall time, simulated time and the real-time factor."""
+    reps = 1 if quick else 3
+    runs = [_run() for _ in range(reps)]
+    wall = statistics.median(w for _, w in runs)
+    sim = runs[0][0].sim_seconds
+    steps = len(runs[0][0].t)
+    return [
+        row("sim task2 headless: execution (wall)", wall, reps, unit="s",
+            note=f"{steps} control steps of 10 ms, {sim:.1f} s simulated"),
+        row("sim task2 headless: one control step (wall)", wall / steps, reps, unit="ms",
+            note="QP + geometry from PyBullet + fcl clearances + physics step"),
+        ratio_row("sim task2 headless: simulated / wall time", sim, wall, reps,
+                  target=">= 10 x", ok=sim / wall >= 10.0),
+    ]
+
+
+def task2_gif(quick: bool) -> list:
+    """Task 2 with frames at 320x240: rendering and GIF writing times."""
+    import tempfile
+    from pathlib import Path
+
+    from labkit.sim.camera import write_gif
+
+    ex, wall = _run(frame_every=20)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        path = write_gif(ex.frames, Path(tmp) / "task2.gif", frame_ms=100)
+        write = time.perf_counter() - t0
+        size = path.stat().st_size
+    n = len(ex.frames)
+    return [
+        row("sim task2 GIF 320x240: render frames", ex.render_seconds, 1, unit="s",
+            note=f"{n} frames, {ex.render_seconds / n * 1e3:.1f} ms each (tiny renderer)"),
+        row("sim task2 GIF 320x240: write GIF (Pillow)", write, 1, unit="s",
+            note=f"{size / 1e6:.1f} MB, 100 ms per frame"),
+        row("sim task2 GIF 320x240: render + write", ex.render_seconds + write, 1, unit="s"),
+    ]
+
+
+BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_gif": task2_gif}

@@ -80,16 +80,23 @@ def label(image: np.ndarray, texts) -> np.ndarray:
 
 
 def write_gif(frames, path, frame_ms: int = 100) -> Path:
-    """Write RGB frames as a looping animated GIF; ``frame_ms`` is each frame's duration (ms)."""
+    """Write RGB frames as a looping animated GIF; ``frame_ms`` is each frame's duration (ms).
+
+    One 255-colour palette is made from a strip of the first, middle and last frames
+    and applied to every frame without dithering: consistent colours, and about ten
+    times faster than letting Pillow quantise each frame on its own.
+    """
     from PIL import Image
 
-    frames = [Image.fromarray(np.asarray(f, dtype=np.uint8)) for f in frames]
+    frames = [np.asarray(f, dtype=np.uint8) for f in frames]
     if not frames:
         raise ValueError("write_gif: no frames")
+    strip = np.vstack([frames[0], frames[len(frames) // 2], frames[-1]])
+    palette = Image.fromarray(strip).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(frame_ms), loop=0,
-                   optimize=False)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=int(frame_ms), loop=0)
     return path
 
 

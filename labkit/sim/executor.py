@@ -53,6 +53,10 @@ CONTROL_PERIOD = 0.01
 """Controller period (s): Kinova's velocity interface runs at 100 Hz."""
 
 
+class PlanStepError(SimulationError, ValueError):
+    """A plan step no phase list exists for (an unknown action, GRASP or PLACE at ``inter``)."""
+
+
 @dataclass(frozen=True)
 class Params:
     """Execution parameters (SI units).
@@ -103,13 +107,13 @@ def motion_phases(action: str, ee: str) -> tuple:
     """
     if action in ("MOVE", "HOLD"):
         return (Phase("reach", "inter" if ee == INTER else "travel"),)
+    if action not in ("GRASP", "PLACE"):
+        raise PlanStepError(f"unknown action {action!r}; expected GRASP, PLACE, HOLD or MOVE")
     if ee == INTER:
-        raise SimulationError(f"{action} at {INTER}: objects are grasped and placed only at locations")
+        raise PlanStepError(f"{action} at {INTER}: objects are grasped and placed only at locations")
     if action == "GRASP":
         return (Phase("reach", "grasp"), Phase("close"), Phase("reach", "travel"))
-    if action == "PLACE":
-        return (Phase("reach", "place"), Phase("open"), Phase("reach", "travel"))
-    raise SimulationError(f"unknown action {action!r}; expected GRASP, PLACE, HOLD or MOVE")
+    return (Phase("reach", "place"), Phase("open"), Phase("reach", "travel"))
 
 
 @dataclass
@@ -139,7 +143,8 @@ class Execution:
     ``clearance`` (steps, obstacles; +inf where an obstacle was being manipulated),
     ``objects`` (steps, objects, 3: positions read from PyBullet), ``fingers`` (steps, 3:
     proximal finger angles, rad); the
-    :class:`StepRecord` of each plan step; rendered ``frames``; ``error`` if a step failed."""
+    :class:`StepRecord` of each plan step; rendered ``frames`` and the wall time spent
+    rendering them (``render_seconds``); ``error`` if a step failed."""
 
     steps: list
     t: np.ndarray
@@ -153,6 +158,7 @@ class Execution:
     object_names: tuple
     fingers: np.ndarray
     frames: list
+    render_seconds: float = 0.0
     error: str | None = None
 
     @property
@@ -227,6 +233,7 @@ class _Run:
     def __init__(self, world, plan_steps, params: Params, controller, frame_every, frame_size,
                  displace, on_step):
         from labkit.control import Plane
+        from labkit.control.scene import keep_out_planes
 
         self.world, self.scene, self.params = world, world.scene, params
         self.nodes = plan_steps
@@ -238,12 +245,12 @@ class _Run:
         scene = self.scene
         top = scene.table.top
         self.top = top
-        # keep-out planes: the table (EE above top + table_margin) and the walls' inner faces
-        shift = params.d_safe
-        planes = [Plane.horizontal(top + params.table_margin - shift, "table")]
-        for wall in scene.walls:
-            planes.append(_wall_plane(wall, scene.robot.base, params.wall_margin - shift))
-        self.keep_out = tuple(planes)
+        # keep-out planes: the table top and the walls' inner faces (labkit.control.scene),
+        # moved out so that the EE keeps table_margin / wall_margin (d_safe included)
+        self.keep_out = tuple(
+            Plane(plane.normal, plane.offset - params.d_safe
+                  + (params.table_margin if plane.name == "table" else params.wall_margin), plane.name)
+            for plane in keep_out_planes(scene))
         self.substeps = int(round(CONTROL_PERIOD / TIME_STEP))
         self.held, self.constraint, self.offset = None, None, None  # offset: EE z - object bottom z
         self.fingers = np.zeros(3)
@@ -257,7 +264,7 @@ class _Run:
         self.gripper_links = [world.links[name] for name in GRIPPER_LINKS]
         self.log = {key: [] for key in ("t", "q", "qd", "ee", "fingers", "step", "clearance",
                                                   "objects")}
-        self.frames = []
+        self.frames, self.render_seconds = [], 0.0
         self._goal_key, self._goal = None, None
         self.poses = self.object_poses()
 
@@ -311,9 +318,18 @@ class _Run:
         self.log["clearance"].append(row)
         self.log["objects"].append([T[:3, 3] for T in self.poses.values()])
         if self.frame_every and self.k % self.frame_every == 0:
-            from labkit.sim.camera import overview_camera, render
-            self.frames.append(render(world.client, overview_camera(self.scene), *self.frame_size))
+            self.frame()
         self.k += 1
+
+    def frame(self) -> None:
+        """Render one overview frame (its time is kept apart in ``render_seconds``)."""
+        import time
+
+        from labkit.sim.camera import overview_camera, render
+
+        t0 = time.perf_counter()
+        self.frames.append(render(self.world.client, overview_camera(self.scene), *self.frame_size))
+        self.render_seconds += time.perf_counter() - t0
 
     # ------------------------------------------------------------ goals
     def goal(self, phase: Phase, ee: str, poses: dict, target: str | None, manipulated):
@@ -419,20 +435,6 @@ class _Run:
                                      physicsClientId=world.client)
 
 
-def _wall_plane(wall, base, margin: float):
-    """The keep-out plane of a wall: its face towards the robot, shifted by ``margin``."""
-    from labkit.control import Plane
-
-    centre, half = np.asarray(wall.centre, float), np.asarray(wall.size, float) / 2
-    axis = int(np.argmin(half[:2]))  # a wall is thin along one horizontal axis
-    side = np.sign(base[axis] - centre[axis]) or 1.0
-    normal = np.zeros(3)
-    normal[axis] = side
-    face = centre.copy()
-    face[axis] += side * (half[axis] + margin)
-    return Plane.through(face, normal, wall.name)
-
-
 def _quaternion(R) -> tuple:
     """PyBullet (x, y, z, w) quaternion of a rotation matrix."""
     from scipy.spatial.transform import Rotation
@@ -523,12 +525,12 @@ def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 
         if error:
             break
     if frame_every:  # the final state closes the film
-        from labkit.sim.camera import overview_camera, render
-        run.frames.append(render(world.client, overview_camera(scene), *frame_size))
+        run.frame()
     log = run.log
     n = len(scene.objects) + len(scene.walls) + 1
     return Execution(steps, np.array(log["t"]), np.array(log["q"]).reshape(-1, 6),
                      np.array(log["qd"]).reshape(-1, 6), np.array(log["ee"]).reshape(-1, 3),
                      np.array(log["step"], dtype=int), np.array(log["clearance"]).reshape(-1, n),
                      run.names, np.array(log["objects"]).reshape(-1, len(world.bodies), 3),
-                     tuple(world.bodies), np.array(log["fingers"]).reshape(-1, 3), run.frames, error)
+                     tuple(world.bodies), np.array(log["fingers"]).reshape(-1, 3), run.frames,
+                     run.render_seconds, error)

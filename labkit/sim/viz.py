@@ -9,11 +9,8 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 
 def _size():
@@ -22,8 +19,10 @@ def _size():
     return (320, 240) if fast_mode() else (640, 480)
 
 
-def scene_snapshot(view: str = "overview", scene=None, size=None) -> np.ndarray:
-    """A frame of the scene in its initial arrangement (``"overview"`` or ``"top"``)."""
+def scene_snapshot(view: str = "overview", scene=None, size=None):
+    """A frame of the scene in its initial arrangement (``"overview"`` or ``"top"``), as a PIL image."""
+    from PIL import Image
+
     from labkit.planning import load_scene
     from labkit.sim.camera import snapshot
     from labkit.sim.world import build_world
@@ -32,7 +31,7 @@ def scene_snapshot(view: str = "overview", scene=None, size=None) -> np.ndarray:
     try:
         for _ in range(20):  # let the objects settle on the table
             world.step()
-        return snapshot(world, view, *(size or _size()))
+        return Image.fromarray(snapshot(world, view, *(size or _size())))
     finally:
         world.close()
 
@@ -44,16 +43,71 @@ def _task_run(task: str):
     return execute_task(None, task, frame_every=10 ** 9, frame_size=_size(), progress=False)
 
 
-def last_frame(task: str) -> np.ndarray:
-    """The overview frame at the end of a paper task, executed headless, with its verdict."""
+def run_image(run):
+    """The last overview frame of a run (rendered with ``frame_every > 0``) with its verdict (PIL)."""
+    from PIL import Image
+
     from labkit.sim.camera import label
 
-    run = _task_run(task)
+    if not run.execution.frames:
+        raise ValueError("this run rendered no frames: execute it with frame_every > 0")
     image = run.execution.frames[-1]
     final = run.report["final_arrangement"]
-    text = f"{task}: {'success' if run.report['success'] else 'FAILED'} - " + \
-        ", ".join(f"{o} in {final[o]}" for o in final)
-    return label(image, [(text, (image.shape[1] / 2, 10))])
+    task = run.report["task"] if len(run.report["task"]) <= 34 else run.report["task"][:31] + "..."
+    verdict = f"{task}: {'success' if run.report['success'] else 'FAILED'}"
+    where = "  ".join(f"{o}:{final[o]}" for o in final)
+    h, w = image.shape[:2]
+    return Image.fromarray(label(image, [(verdict, (w / 2, 10)), (where, (w / 2, h - 10))]))
+
+
+def last_frame(task: str):
+    """The overview frame at the end of a paper task, executed headless, with its verdict."""
+    return run_image(_task_run(task))
+
+
+#: The reactivity demo: the salad pushed 4 cm in x and y while the arm is on its way to it.
+REACTIVITY_TASK, REACTIVITY_DISPLACE = "E salad@pers", "salad:-0.04,0.04@200"
+
+
+@lru_cache(maxsize=1)
+def _reactivity_run():
+    from labkit.sim.run import execute_task
+
+    return execute_task(None, REACTIVITY_TASK, displace=REACTIVITY_DISPLACE, frame_every=10 ** 9,
+                        frame_size=_size(), progress=False)
+
+
+def plot_reactivity(run, scene=None):
+    """Top view around the displaced object: where the plan put it, where it was pushed,
+    the end-effector path and the point where the fingers closed."""
+    scene = run.scene if scene is None else scene
+    ex, d = run.execution, run.report["displace"]
+    j = ex.object_names.index(d["object"])
+    obj = scene.object(d["object"])
+    start, moved = ex.objects[0, j], ex.objects[min(d["step"] + 5, len(ex.t) - 1), j]
+    closing = np.flatnonzero(np.diff(ex.fingers[:, 0]) > 0)
+    fig, ax = plt.subplots(figsize=(5.6, 5))
+    loc = scene.location(scene.initial[d["object"]])
+    (x0, y0, _), (x1, y1, _) = loc.box()
+    ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, color=loc.rgba[:3], alpha=0.35, lw=0))
+    w, h = obj.size[:2]
+    ax.add_patch(plt.Rectangle((start[0] - w / 2, start[1] - h / 2), w, h, fill=False, ls="--", ec="0.3",
+                               label=f"{d['object']} where the plan put it"))
+    ax.add_patch(plt.Rectangle((moved[0] - w / 2, moved[1] - h / 2), w, h, color=obj.rgba[:3], alpha=0.8,
+                               label=f"{d['object']} after the push (step {d['step']})"))
+    ax.plot(ex.ee[:, 0], ex.ee[:, 1], "k-", lw=1, label="end-effector path")
+    if closing.size:
+        g = ex.ee[closing[0]]
+        ax.plot(g[0], g[1], "r*", ms=14, label="fingers close here")
+    ax.set_xlim(loc.centre[0] - 0.2, loc.centre[0] + 0.2)
+    ax.set_ylim(loc.centre[1] - 0.2, loc.centre[1] + 0.2)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"reactivity: {run.report['task']} ({'success' if run.report['success'] else 'failed'})")
+    ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    return fig
 
 
 def plot_ee_path(ex, scene, title: str = ""):
@@ -104,18 +158,25 @@ def plot_clearance(ex, title: str = ""):
     ax.set_xlabel("time (s)")
     ax.set_ylabel("clearance (m, symlog)")
     ax.set_title(f"clearance of gripper and held object {title}".strip())
-    ax.legend(fontsize=7, ncol=4, loc="upper right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     return fig
 
 
 def save_run_plots(ex, scene, out, title: str = "") -> list:
-    """Write ``ee_path.png`` and ``clearance.png`` of a run into ``out``; return the paths."""
-    from labkit.figures import save
+    """Write ``ee_path.png`` and ``clearance.png`` of a run into ``out``; return the paths.
 
+    (Saved here rather than with :func:`labkit.figures.save`, which switches matplotlib
+    to Agg on import and would stop a notebook from showing figures inline.)
+    """
     out = Path(out)
-    return [save(plot_ee_path(ex, scene, title), out / "ee_path.png"),
-            save(plot_clearance(ex, title), out / "clearance.png")]
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fig, name in ((plot_ee_path(ex, scene, title), "ee_path.png"), (plot_clearance(ex, title), "clearance.png")):
+        fig.savefig(out / name, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        paths.append(out / name)
+    return paths
 
 
 def sim_scene_overview():
@@ -138,6 +199,17 @@ def sim_task2_last_frame():
     return last_frame("task2")
 
 
+def sim_task2_ee_path():
+    """Task 2: the end-effector path over the regions and its height over time."""
+    run = _task_run("task2")
+    return plot_ee_path(run.execution, run.scene, "(task2)")
+
+
+def sim_reactivity():
+    """Reactivity: the salad is pushed mid-run and the gripper closes on it where it now is."""
+    return plot_reactivity(_reactivity_run())
+
+
 def sim_task2_clearance():
     """Task 2: clearance of the gripper (and held object) to every obstacle, per control step."""
     return plot_clearance(_task_run("task2").execution, "(task2)")
@@ -148,5 +220,7 @@ FIGURES = {
     "sim_scene_top": sim_scene_top,
     "sim_task1_last_frame": sim_task1_last_frame,
     "sim_task2_last_frame": sim_task2_last_frame,
+    "sim_task2_ee_path": sim_task2_ee_path,
     "sim_task2_clearance": sim_task2_clearance,
+    "sim_reactivity": sim_reactivity,
 }

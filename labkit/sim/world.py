@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from labkit.control.scene import base_pose  # the one definition of the base pose
 from labkit.errors import SimulationError
 from labkit.robot.jaco import jaco
 from labkit.sim.urdf import FINGER_Q_MAX, URDF_PATH
@@ -39,15 +40,6 @@ def pose_matrix(position, quaternion) -> np.ndarray:
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w), position[1]],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y), position[2]],
         [0.0, 0.0, 0.0, 1.0]])
-
-
-def base_pose(scene) -> np.ndarray:
-    """World pose (4x4) of the JACO's base frame (DH frame 0) from the scene's robot entry."""
-    c, s = np.cos(scene.robot.yaw), np.sin(scene.robot.yaw)
-    T = np.eye(4)
-    T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
-    T[:3, 3] = scene.robot.base
-    return T
 
 
 @dataclass(frozen=True)

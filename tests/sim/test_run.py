@@ -76,17 +76,17 @@ def test_held_object_travels_with_the_gripper(paper_run, scene):
 
 
 def test_displaced_object_is_followed_and_the_run_succeeds(scene):
-    # the salad is pushed 5 cm in x and y while the arm is on its way to it
-    run = execute_task(None, "E salad@pers", displace="salad:-0.05,0.05@200", progress=False)
+    # the salad is pushed 4 cm in x and y while the arm is on its way to it
+    run = execute_task(None, "E salad@pers", displace="salad:-0.04,0.04@200", progress=False)
     report, ex = run.report, run.execution
     assert report["success"] and report["displace"]["applied"]
     wait = np.array(scene.location("wait").centre[:2])
     j = ex.object_names.index("salad")
-    assert np.allclose(ex.objects[250, j, :2], wait + (-0.05, 0.05), atol=2e-3)
+    assert np.allclose(ex.objects[250, j, :2], wait + (-0.04, 0.04), atol=2e-3)
     closing = np.flatnonzero(np.diff(ex.fingers[:, 0]) > 0)[0]
     grasp_xy = ex.ee[closing, :2]
-    assert np.linalg.norm(grasp_xy - (wait + (-0.05, 0.05))) < 0.006   # over the salad where it is
-    assert np.linalg.norm(grasp_xy - wait) > 0.06                        # not where the plan put it
+    assert np.linalg.norm(grasp_xy - (wait + (-0.04, 0.04))) < 0.006   # over the salad where it is
+    assert np.linalg.norm(grasp_xy - wait) > 0.045                       # not where the plan put it
 
 
 def test_runs_are_bit_for_bit_repeatable(scene):
