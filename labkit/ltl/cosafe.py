@@ -38,6 +38,8 @@ def nnf(f: Formula) -> Formula:
     --------
     >>> print(nnf(parse("!(a & X b)")))
     !a | !X b
+    >>> print(nnf(parse("!(a & !b) | X c")))
+    !a | b | X c
     >>> print(nnf(parse("a <-> b")))
     a & b | !a & !b
     """
@@ -54,7 +56,11 @@ def _nnf(f: Formula, negated: bool) -> Formula:
         return _nnf(f.arg, not negated)
     if t in (And, Or):
         cls = t if not negated else (Or if t is And else And)
-        return cls(tuple(_nnf(a, negated) for a in f.args))
+        items = []
+        for a in f.args:        # flatten a | (b | c) into a | b | c
+            g = _nnf(a, negated)
+            items.extend(g.args if type(g) is cls else (g,))
+        return cls(tuple(items))
     if t is Implies:
         return _nnf(Or((Not(f.left), f.right)), negated)
     if t is Equiv:
