@@ -203,8 +203,10 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
         or build the whole product in networkx first and run its Dijkstra (the paper).
     cost : {"unit", "metric"}
         number of actions, or end-effector travel (m).
-    heuristic : {"dfa", "none"}
-        on the fly only: A* with the DFA distance to acceptance, or plain Dijkstra.
+    heuristic : {"dfa", "distance", "none"}
+        on the fly only: A* with the relaxed-DFA distance to acceptance (the default,
+        :func:`labkit.planning.product.relaxed_distances`), A* with the plain DFA
+        distance ``dfa.distance_to_accepting()``, or Dijkstra.
     max_nodes : int, optional
         product node budget; past it the result is "no plan" saying so.
 
