@@ -138,7 +138,7 @@ def exercise_cell(nb: dict, exercise_id: str, names) -> tuple[str | None, str]:
 def _zero(prep, message: str) -> ExerciseResult:
     ex = prep.exercise
     return ExerciseResult(ex.id, ex.notebook, ex.points, 0.0,
-                          tuple(CaseResult(c.name, False, message) for c in prep.cases), note=message)
+                          (CaseResult(f"all {len(prep.cases)} cases", False, message),), note=message)
 
 
 def _compare(compare, got, want):

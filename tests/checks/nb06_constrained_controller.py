@@ -1,0 +1,94 @@
+"""Hidden checks of notebook 06 (the constrained kinematic controller, eq. 2-3): the W, w
+of eq. (3) for a list of planes, and the QP of eq. (2), against :mod:`labkit.control`.
+A QP answer is judged by feasibility and optimality (any correct solver passes)."""
+import numpy as np
+
+from labkit.control.geometry import Plane
+from labkit.control.qp import solve_eq2
+from labkit.control.vfi import plane_rows
+from labkit.grading.checks import case, close, describe, exercise, raises
+
+NOTEBOOK = "06_constrained_controller.ipynb"
+
+
+def reference_rows(p, J_t, planes, d_safe, eta):
+    if not planes:
+        return np.zeros((0, np.shape(J_t)[1])), np.zeros(0)
+    return plane_rows(p, J_t, [Plane(np.asarray(n, dtype=float), c) for n, c in planes], d_safe, eta)
+
+
+def unit(rng):
+    v = rng.normal(size=3)
+    return v / np.linalg.norm(v)
+
+
+@exercise("06-assemble", points=2, reference={"assemble_plane_rows": "labkit.control.vfi:plane_rows"},
+          forbid=["labkit.control.vfi:region_rows"])
+def assemble(rng):
+    f, tol = "assemble_plane_rows", close(atol=1e-9, rtol=1e-9)
+    args = ([0.0, 0.0, 1.0], np.eye(3), [((0.0, 0.0, 1.0), 0.5)], 0.1, 1.0)
+    yield case("one plane below the point", f, *args, expect=reference_rows(*args), compare=tol)
+    args = ([0.9, 0.0, 0.3], np.eye(3), [((-1.0, 0.0, 0.0), -1.05), ((0.0, 0.0, 1.0), -0.15)], 0.02, 2.0)
+    yield case("the notebook's wall and floor, in order", f, *args, expect=reference_rows(*args), compare=tol)
+    for i in range(6):
+        k, n = int(rng.integers(1, 6)), int(rng.integers(2, 8))
+        planes = [(tuple(unit(rng)), float(rng.normal())) for _ in range(k)]
+        args = (rng.normal(size=3), rng.normal(size=(3, n)), planes, float(rng.uniform(0, 0.05)),
+                float(rng.uniform(0.5, 10)))
+        yield case(f"random point, {k} planes, {n} joints #{i}", f, *args, expect=reference_rows(*args),
+                   compare=tol)
+
+
+def objective(x, J, x_tilde, eta, lam):
+    r = J @ x + eta * x_tilde
+    return float(r @ r + lam * x @ x)
+
+
+def qp_compare(got, problem):
+    """Feasible (1e-5) and as good as labkit's minimiser (relative 1e-5)."""
+    x_ref, J, x_tilde, W, w, eta, lam, qd_max = problem
+    try:
+        x = np.asarray(got, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return f"returned {describe(got)}, which is not a vector"
+    if x.shape != x_ref.shape:
+        return f"returned shape {x.shape}, expected shape {x_ref.shape}"
+    if not np.all(np.isfinite(x)):
+        return f"returned {describe(x)}, which is not finite"
+    slack = max(float(np.max(W @ x - w, initial=-np.inf)), float(np.max(np.abs(x) - qd_max)))
+    if slack > 1e-5:
+        return f"returned {describe(x)}, which violates a constraint by {slack:.3g}"
+    f, f_ref = objective(x, J, x_tilde, eta, lam), objective(x_ref, J, x_tilde, eta, lam)
+    if f > f_ref + 1e-5 * (1.0 + abs(f_ref)):
+        return f"returned {describe(x)}, which is feasible but not the minimiser (its cost is too high)"
+    return None
+
+
+def problem(J, x_tilde, W, w, eta, lam, qd_max):
+    J, W = np.atleast_2d(np.asarray(J, dtype=float)), np.asarray(W, dtype=float).reshape(-1, np.shape(J)[-1])
+    qd_max, w, x_tilde = (np.asarray(v, dtype=float) for v in (qd_max, w, x_tilde))
+    x_ref = solve_eq2(J, x_tilde, W, w, eta, lam, lower=-qd_max, upper=qd_max)
+    return (x_ref, J, x_tilde, W, w, eta, lam, qd_max)
+
+
+@exercise("06-qp", points=3, reference={"solve_qp": "labkit.control.qp:solve_eq2"},
+          forbid=["labkit.control.qp:CvxpyQP", "labkit.control.qp:OsqpQP", "labkit.control.controller:Controller"])
+def qp(rng):
+    f = "solve_qp"
+    args = ([[1.0, 0.0]], [0.5], [[1.0, 0.0]], [-0.6], 1.0, 0.01, [1.0, 1.0])
+    yield case("a binding VFI row (the notebook's)", f, *args, expect=problem(*args), compare=qp_compare)
+    args = ([[1.0, 0.0]], [5.0], np.zeros((0, 2)), np.zeros(0), 1.0, 0.0, [1.0, 1.0])
+    yield case("no VFI rows, the velocity limit binds", f, *args, expect=problem(*args), compare=qp_compare)
+    args = (np.eye(3), [0.1, -0.2, 0.05], np.zeros((0, 3)), np.zeros(0), 2.0, 0.0, [1.0, 1.0, 1.0])
+    yield case("unconstrained optimum inside the limits", f, *args, expect=problem(*args), compare=qp_compare)
+    yield raises("contradictory rows: infeasible", f, [[1.0, 0.0]], [0.0], [[1.0, 0.0], [-1.0, 0.0]],
+                 [-0.5, -0.5], 1.0, 0.1, [1.0, 1.0], error=ValueError)
+    yield raises("a row beyond the velocity limits: infeasible", f, [[0.0, 1.0]], [0.0], [[1.0, 0.0]],
+                 [-2.0], 1.0, 0.01, [1.0, 1.0], error=ValueError)
+    for i in range(5):
+        k, n, m = int(rng.integers(1, 4)), int(rng.integers(2, 7)), int(rng.integers(1, 6))
+        args = (rng.normal(size=(k, n)), rng.normal(size=k), rng.normal(size=(m, n)),
+                rng.uniform(0.01, 0.5, size=m), float(rng.uniform(0.5, 5)), float(rng.uniform(0.001, 0.05)),
+                rng.uniform(0.3, 1.0, size=n))
+        yield case(f"random eq. (2) with {k} task rows, {n} joints, {m} VFI rows #{i}", f, *args,
+                   expect=problem(*args), compare=qp_compare)
