@@ -169,6 +169,18 @@ class Controller:
     point_down : bool — add the gripper-down term (see the module docstring); ``w_down`` its weight.
     eta_joint : float — gain of the joint dampers (default ``eta``).
     max_approach : float — largest approach speed a violated region row demands (m/s).
+
+    Examples
+    --------
+    >>> from labkit.robot import jaco
+    >>> from labkit.robot.jaco import Q_HOME
+    >>> goal = Goal(Region([0.3, -0.3, 0.3], [0.2, 0.2, 0.2], name="box"), height=0.3,
+    ...             keep_out=(Plane.horizontal(0.0, "table"),))
+    >>> result = Controller(jaco()).step(Q_HOME, goal)
+    >>> result.status, result.qdot.shape, result.names
+    ('optimal', (6,), ('box+x', 'box-x', 'box+y', 'box-y', 'table'))
+    >>> bool(np.all(result.residual >= -1e-9)), round(result.task_error, 3)
+    (True, 0.211)
     """
 
     def __init__(self, arm, eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, *,

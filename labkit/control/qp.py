@@ -28,6 +28,10 @@ from labkit.errors import ControlError
 FEASIBILITY_TOL = 1e-5
 
 
+class InfeasibleQP(ControlError, ValueError):
+    """Eq. (2) has no solution (infeasible rows) or the solver could not find one."""
+
+
 @dataclass(frozen=True, eq=False)
 class QP:
     """Data of eq. (2): task ``A`` (k, n), ``b`` (k,), damping ``lam``, rows ``W`` (m, n),
@@ -199,8 +203,8 @@ def solve_eq2(J, x_tilde, W, w, eta, lam, lower=None, upper=None):
     """Eq. (2) once, in cvxpy: ``argmin |J q_dot + eta x_tilde|^2 + lam |q_dot|^2`` s.t. ``W q_dot <= w``.
 
     Plain arrays in (``J`` (k, n) or (n,), ``x_tilde`` (k,) or float, ``W`` (m, n), ``w``
-    (m,), optional bounds (n,)); returns ``q_dot`` (n,). Raises :class:`ControlError` if
-    the problem is infeasible or the solver fails.
+    (m,), optional bounds (n,)); returns ``q_dot`` (n,). Raises :class:`InfeasibleQP` (a
+    :class:`ControlError` and a ``ValueError``) if the problem is infeasible or the solver fails.
 
     >>> solve_eq2([[1.0, 0.0]], [0.5], [[1.0, 0.0]], [-0.6], eta=1.0, lam=0.01).round(4) + 0.0
     array([-0.6,  0. ])
@@ -215,5 +219,5 @@ def solve_eq2(J, x_tilde, W, w, eta, lam, lower=None, upper=None):
             big if upper is None else np.asarray(upper, dtype=float))
     sol = CvxpyQP(n, J.shape[0], W.shape[0]).solve(qp)
     if sol.status != "optimal":
-        raise ControlError(f"eq. (2) has no solution: {sol.status} ({sol.detail})")
+        raise InfeasibleQP(f"eq. (2) has no solution: {sol.status} ({sol.detail})")
     return sol.x

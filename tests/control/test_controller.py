@@ -117,5 +117,5 @@ def test_bad_inputs_raise_control_error(paper):
 def test_solve_eq2_reference():
     qdot = solve_eq2([[1.0, 0.0, 0.0]], [0.4], [[-1.0, 0.0, 0.0]], [0.1], eta=1.0, lam=0.0)
     assert qdot[0] == pytest.approx(-0.1, abs=1e-6)
-    with pytest.raises(ControlError):
+    with pytest.raises(ValueError):  # InfeasibleQP is a ControlError and a ValueError
         solve_eq2([[1.0, 0.0]], [0.4], [[1.0, 0.0], [-1.0, 0.0]], [-1.0, -1.0], eta=1.0, lam=0.1)
