@@ -32,13 +32,19 @@ The paper's task only fixes the height; a gripper that reaches the height tilted
 sideways cannot close around an object standing on the table, nor set one down upright.
 The yaw about the vertical stays free. Turn it off for the planar arm.
 
-**Failures:** ``result.qdot`` is never NaN and never stale. If the QP is infeasible, the
-region rows (the only rows the robot is expected to violate: it starts outside the
-target region) are relaxed first (status ``"relaxed"``, see :meth:`Controller.step`).
-If it is still infeasible the controller returns the safe stop ``q_dot = 0`` (it satisfies every keep-out row whose
-distance is still >= its safe value, every damper and every velocity limit) with status
-``"infeasible-safe-stop"``; if the solver fails or returns rows violated by more than
-:data:`~labkit.control.qp.FEASIBILITY_TOL`, ``q_dot = 0`` with ``"solver-failed"``.
+**Failures:** ``result.qdot`` is never NaN and never stale. If the QP is infeasible (or
+the solver stalls), only the region rows are relaxed first -- they are the rows the
+robot is expected to violate, since it starts outside the target region -- and the
+command is then marked ``"relaxed"`` (a normal motion, see :meth:`Controller.step`). If
+it is still infeasible the controller returns the safe stop ``q_dot = 0`` (not a
+least-violating command): it keeps every keep-out row whose distance is still at or
+above its safe value, every damper and every velocity limit; status
+``"infeasible-safe-stop"``. If the solver fails (or returns rows violated by more than
+:data:`~labkit.control.qp.FEASIBILITY_TOL`), ``q_dot = 0`` with ``"solver-failed"``.
+
+The controlled point is the origin of ``arm.tool`` (the end effector), the gripper axis
+its z axis. Reuse one :class:`Goal` object while the geometry does not change: its
+primitives are stacked into arrays once per goal object.
 """
 from __future__ import annotations
 
