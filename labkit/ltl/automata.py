@@ -372,12 +372,13 @@ class DFA:
     def edges(self) -> dict:
         """``{(src, dst): guard}``: one Boolean formula per pair, all its letters merged."""
         out = {}
+        lits = [(Not(Prop(a)), Prop(a)) for a in self.ap]
         for src, root in enumerate(self.roots):
             cubes = {}
             for mask, value, dst in _paths(self.nodes, root):
                 cubes.setdefault(dst, []).append((mask, value))
             for dst in sorted(cubes):
-                out[(src, dst)] = _guard(cubes[dst], self.ap, self._group_masks)
+                out[(src, dst)] = _guard(cubes[dst], lits, self._group_masks)
         return out
 
     def is_sink(self, state: int) -> bool:
@@ -456,17 +457,18 @@ class DFA:
 
 
 # --------------------------------------------------------------------------- guards
-def _guard(cubes, ap, group_masks) -> Formula:
-    """The smallest sum of products we find for the union of disjoint ``cubes``."""
+def _guard(cubes, lits, group_masks) -> Formula:
+    """The smallest sum of products we find for the union of disjoint ``cubes``;
+    ``lits[i]`` is ``(!p_i, p_i)``."""
     support = 0
     for mask, _ in cubes:
         support |= mask
-    vars_ = [i for i in range(len(ap)) if support >> i & 1]
+    vars_ = [i for i in range(len(lits)) if support >> i & 1]
     k = len(vars_)
     if k == 0:
         return TRUE
     if k > 12:         # too wide for minterms: keep the cubes as they are
-        return _sop([(m, v) for m, v in cubes], ap)
+        return _sop([(m, v) for m, v in cubes], lits)
     local = {v: j for j, v in enumerate(vars_)}
 
     def to_local(x):
@@ -480,7 +482,7 @@ def _guard(cubes, ap, group_masks) -> Formula:
             on.add(base | sum(1 << free[b] for b in range(len(free)) if sub >> b & 1))
     groups = [to_local(g) for g in group_masks if bin(g & support).count("1") > 1]
     if not groups and len(cubes) == 1:
-        return _sop(cubes, ap)
+        return _cube(*cubes[0], lits)
     dc = {m for m in range(1 << k) if any((m & g) & ((m & g) - 1) for g in groups)} - on
     full = (1 << k) - 1
     if len(on) + len(dc) == 1 << k:
@@ -493,7 +495,7 @@ def _guard(cubes, ap, group_masks) -> Formula:
         care = full & ~dcm
         terms.append((sum(1 << vars_[j] for j in range(k) if care >> j & 1),
                       sum(1 << vars_[j] for j in range(k) if value >> j & 1)))
-    return _sop(terms, ap)
+    return _sop(terms, lits)
 
 
 def _primes(minterms, k):
@@ -539,12 +541,22 @@ def _cover(primes, on):
     return chosen
 
 
-def _sop(terms, ap) -> Formula:
+def _cube(mask, value, lits) -> Formula:
+    """One cube as a conjunction, in :func:`conj`'s order (propositions, then negations)."""
+    pos = [lits[i][1] for i in range(len(lits)) if mask >> i & 1 and value >> i & 1]
+    neg_ = [lits[i][0] for i in range(len(lits)) if mask >> i & 1 and not value >> i & 1]
+    items = tuple(pos + neg_)
+    return items[0] if len(items) == 1 else And(items) if items else TRUE
+
+
+def _sop(terms, lits) -> Formula:
     """``|`` of ``&``-terms given as (mask, value) cubes, common literals factored out."""
-    lits = [frozenset(Prop(ap[i]) if value >> i & 1 else Not(Prop(ap[i]))
-                      for i in range(len(ap)) if mask >> i & 1) for mask, value in terms]
-    common = frozenset.intersection(*lits) if len(lits) > 1 else frozenset()
-    rest = disj(*(conj(*(t - common)) for t in lits))
+    if len(terms) == 1:
+        return _cube(*terms[0], lits)
+    sets = [frozenset(lits[i][value >> i & 1] for i in range(len(lits)) if mask >> i & 1)
+            for mask, value in terms]
+    common = frozenset.intersection(*sets)
+    rest = disj(*(conj(*(t - common)) for t in sets))
     return conj(*common, rest)
 
 
@@ -586,7 +598,11 @@ def to_dfa(formula, exclusive=None) -> DFA:
     Returns
     -------
     DFA
-        Accepts exactly the words that satisfy the formula (:func:`labkit.ltl.holds`).
+        Accepts exactly the words that satisfy the formula (:func:`labkit.ltl.holds`);
+        the initial state is 0 and never accepting (the empty word satisfies nothing).
+        ``n_states`` counts every state of the complete minimal automaton, a rejecting
+        sink included when the language needs one (``a U b``: 3 states, one a sink, as
+        Spot's complete output ``ltl2tgba -D -C``); the paper's automata have none.
 
     Raises
     ------

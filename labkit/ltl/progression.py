@@ -31,7 +31,7 @@ def progress(formula: Formula, letter) -> Formula:
 
     Parameters
     ----------
-    formula : Formula
+    formula : Formula or str
     letter : iterable of str
         The propositions true at this step; a bare string is a one-name letter.
 
@@ -47,6 +47,8 @@ def progress(formula: Formula, letter) -> Formula:
     >>> print(progress(parse("X c & F d"), set()))
     c & F d
     """
+    if isinstance(formula, str):
+        formula = parse(formula)
     return normal_form(_prog(formula, as_letter(letter)))
 
 
