@@ -201,10 +201,13 @@ def _word(word) -> str:
     return "[" + ", ".join("{" + ", ".join(sorted(letter)) + "}" for letter in word) + "]"
 
 
-def same_formula(aps=None, max_len: int = 4) -> Callable:
+def same_formula(aps=None, max_len: int = 4, cosafe: bool = False, max_words: int = 200_000) -> Callable:
     """A comparer of LTL formulas (a ``Formula`` or its text) by meaning: they must agree
     on every finite word over ``aps`` (default: both formulas' propositions) up to
-    ``max_len`` letters; the feedback names the first word where they disagree.
+    ``max_len`` letters (fewer if that would be more than ``max_words`` words, so that a
+    formula with many propositions cannot stall the grader); the feedback names the
+    first word where they disagree. With ``cosafe=True`` the formula must also be in the
+    syntactic co-safe fragment.
 
     >>> same_formula()("F(a & F b)", "F(a & X F b)")
     'returned F(a & F b), which disagrees with the specification on the word [{a, b}]'
@@ -223,7 +226,17 @@ def same_formula(aps=None, max_len: int = 4) -> Callable:
                 return f"returned {got!r}, which does not parse: {exc.reason} at position {exc.pos}"
         if not isinstance(got, Formula):
             return f"returned {describe(got)}, which is not a formula"
-        word = difference(got, expected, aps=aps, max_len=max_len)
+        expected = parse(expected) if isinstance(expected, str) else expected
+        if cosafe:
+            from labkit.ltl import is_cosafe
+
+            if not is_cosafe(got):
+                return f"returned {got}, which is not in the co-safe fragment"
+        names = sorted(got.aps | expected.aps) if aps is None else sorted(aps)
+        length = max_len
+        while length > 1 and sum((2 ** len(names)) ** k for k in range(length + 1)) > max_words:
+            length -= 1
+        word = difference(got, expected, aps=names, max_len=length)
         return None if word is None else \
             f"returned {got}, which disagrees with the specification on the word {_word(word)}"
     compare.__name__ = f"same_formula(max_len={max_len})"

@@ -40,6 +40,24 @@ class Opaque:
         return f"<{self.cls} {self.repr}>"
 
 
+@dataclasses.dataclass(frozen=True)
+class Table:
+    """A function given by its table, so that it can be sent to the sandbox as data:
+    ``Table(mapping, default)(x)`` is ``mapping.get(x, default)``. Hidden checks pass it
+    where an exercise takes a callable (a successor function, a goal test).
+
+    >>> succ = Table({"a": [("b", 1.0)]}, default=[])
+    >>> succ("a"), succ("z"), loads(dumps(succ))("a")
+    ([('b', 1.0)], [], [('b', 1.0)])
+    """
+
+    mapping: dict
+    default: object = None
+
+    def __call__(self, x):
+        return self.mapping.get(x, self.default)
+
+
 def _path(cls) -> str:
     return f"{cls.__module__}:{cls.__qualname__}"
 
