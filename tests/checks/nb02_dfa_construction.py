@@ -1,0 +1,218 @@
+"""Hidden checks of notebook 02 (the DFA of a co-safe formula, paper §3.2): progression
+through one letter (by meaning on nonempty words), the explicit DFA explored by
+progression (exact language equivalence with :func:`labkit.ltl.to_dfa`, by a product
+search), and minimisation (the minimal state count of :func:`labkit.ltl.minimize`, the
+same language, breadth-first numbering)."""
+from collections import deque
+
+from labkit.grading.checks import case, describe, each, exercise
+from labkit.ltl import (FALSE, TRUE, And, Finally, Formula, Next, Not, Or, Prop, Until, all_letters, all_words,
+                        from_edges, holds, minimize, parse, progress, to_dfa)
+
+NOTEBOOK = "02_dfa_construction.ipynb"
+PAPER = ["E(pmh & psp & X E pmp)", "E p0 & E p1 & E p2", "a U b", "X true", "X X a", "F a & !b U c"]
+TASK2 = ("F(book@book & !salad@pers & !meat@heat & X F(book@book & F salad@pers & F meat@heat & "
+         "X F(book@book & salad@pers & X F(salad@pers & meat@pers))))")
+
+
+def _word(word) -> str:
+    return "[" + ", ".join("{" + ", ".join(sorted(a)) + "}" for a in word) + "]"
+
+
+def cosafe_formula(rng, aps, size):
+    """A random formula of the exercise's co-safe operators (negation on propositions only)."""
+    if size <= 0:
+        r = rng.random()
+        if r < 0.06:
+            return TRUE if r < 0.03 else FALSE
+        p = Prop(aps[int(rng.integers(len(aps)))])
+        return Not(p) if r < 0.35 else p
+    kind = int(rng.integers(6))
+    if kind < 2:
+        return (Next, Finally)[kind](cosafe_formula(rng, aps, size - 1))
+    k = int(rng.integers(size))
+    left, right = cosafe_formula(rng, aps, k), cosafe_formula(rng, aps, size - 1 - k)
+    if kind < 4:
+        return (And, Or)[kind - 2]((left, right))
+    return Until(left, right)
+
+
+# --------------------------------------------------------------------------- progression
+def same_on_nonempty_words(got, expected):
+    """``got`` and ``expected`` agree on every nonempty word of up to 3 letters."""
+    if isinstance(got, str):
+        try:
+            got = parse(got)
+        except Exception as exc:
+            return f"returned {got!r}, which does not parse ({exc})"
+    if not isinstance(got, Formula):
+        return f"returned {describe(got)}, which is not a Formula"
+    names = sorted(got.aps | expected.aps)
+    length = 3 if len(names) <= 3 else 2
+    for word in all_words(names, length):
+        if word and holds(got, word) != holds(expected, word):
+            return f"returned {got}, which disagrees with the right answer on the word {_word(word)}"
+    return None
+
+
+@exercise("02-progression", points=3, reference={"progress_one": "labkit.ltl.progression:progress"},
+          forbid=["labkit.ltl.progression:progress_word", "labkit.ltl.progression:_prog"])
+def progression(rng):
+    f, cmp = "progress_one", same_on_nonempty_words
+    yield case("X a through the empty letter", f, parse("X a"), frozenset(), compare=cmp)
+    yield case("a U b through {b}", f, parse("a U b"), frozenset({"b"}), compare=cmp)
+    yield case("φ1 through {pmh, psp}", f, parse("E(pmh & psp & X E pmp)"), frozenset({"pmh", "psp"}), compare=cmp)
+    yield case("a literal that the letter falsifies", f, parse("!a & F b"), frozenset({"a"}), compare=cmp)
+    aps = ("a", "b", "c")
+    inputs = []
+    for _ in range(120):
+        g = cosafe_formula(rng, aps, int(rng.integers(1, 6)))
+        inputs.append((g, frozenset(a for a in aps if rng.random() < 0.5)))
+    yield each("120 random co-safe formulas and letters", f, inputs, compare=cmp, weight=4)
+
+
+# --------------------------------------------------------------------------- explicit DFAs
+def _explicit_problems(d) -> str | None:
+    if not isinstance(d, dict):
+        return f"returned {describe(d)}, not a dict"
+    missing = [k for k in ("letters", "states", "initial", "accepting", "delta") if k not in d]
+    if missing:
+        return f"returned a dict without {', '.join(repr(k) for k in missing)}"
+    if not isinstance(d["states"], int) or not isinstance(d["delta"], dict):
+        return "returned 'states' that is not an int or 'delta' that is not a dict"
+    letters = [frozenset(a) for a in d["letters"]]
+    for s in range(d["states"]):
+        for a in letters:
+            t = d["delta"].get((s, a))
+            if not isinstance(t, int) or not 0 <= t < d["states"]:
+                return f"'delta' has no valid next state for (state {s}, letter {set(a) or '{}'})"
+    if d["initial"] != 0:
+        return f"returned initial state {d['initial']!r}, not 0"
+    return None
+
+
+def _equivalent(d, accepts_other, step_other, other_initial, letters) -> str | None:
+    """Breadth-first over pairs of states: the first word on which they disagree."""
+    start = (d["initial"], other_initial)
+    seen, queue = {start: ()}, deque([start])
+    accepting = set(d["accepting"])
+    while queue:
+        s, z = queue.popleft()
+        if (s in accepting) != accepts_other(z):
+            word = seen[(s, z)]
+            return (f"returned an automaton that {'accepts' if s in accepting else 'rejects'} the word "
+                    f"{_word(word)}, which is wrong")
+        for a in letters:
+            nxt = (d["delta"][(s, a)], step_other(z, a))
+            if nxt not in seen:
+                seen[nxt] = seen[(s, z)] + (a,)
+                queue.append(nxt)
+    return None
+
+
+def same_language_as(got, formula):
+    problem = _explicit_problems(got)
+    if problem:
+        return problem
+    letters = all_letters(formula.aps)
+    if sorted(map(sorted, (frozenset(a) for a in got["letters"]))) != sorted(map(sorted, letters)) \
+            or len(got["letters"]) != len(letters):
+        return "returned 'letters' that are not every letter over the formula's propositions"
+    ref = to_dfa(formula)
+    return _equivalent(got, lambda z: z in ref.accepting, ref.step, ref.initial, letters)
+
+
+@exercise("02-build", points=3, reference={"build_dfa": "labkit.ltl.automata:to_dfa"},
+          forbid=["labkit.ltl.automata:minimize", "labkit.ltl.automata:from_edges"])
+def build(rng):
+    for text in PAPER:
+        yield case(f"the DFA of {text}", "build_dfa", parse(text), expect=parse(text), compare=same_language_as)
+    task2 = parse(TASK2)
+    yield case("the paper's Task 2 (4 propositions)", "build_dfa", task2, expect=task2, compare=same_language_as)
+    from labkit.ltl import random_formula
+    import random
+
+    r = random.Random(int(rng.integers(1 << 30)))
+    for i in range(6):
+        g = random_formula(r, aps=("a", "b", "c"), size=5, cosafe=True)
+        yield case(f"random co-safe formula #{i}", "build_dfa", g, expect=g, compare=same_language_as)
+
+
+# --------------------------------------------------------------------------- minimisation
+def explore(formula):
+    """The explicit (not minimal) DFA of the notebook's exploration by progression."""
+    letters = all_letters(formula.aps)
+    start = (formula, False)
+    ids, todo, delta = {start: 0}, [start], {}
+    while todo:
+        state = todo.pop()
+        for a in letters:
+            nxt = (progress(state[0], a), holds(state[0], [a]))
+            if nxt not in ids:
+                ids[nxt] = len(ids)
+                todo.append(nxt)
+            delta[(ids[state], a)] = ids[nxt]
+    return {"letters": letters, "states": len(ids), "initial": 0,
+            "accepting": sorted(i for (psi, ok), i in ids.items() if ok), "delta": delta}
+
+
+def doubled(formula):
+    """Two copies of the minimal DFA that swap at every letter (every state has a twin)."""
+    ref = to_dfa(formula)
+    k, letters = ref.n_states, all_letters(ref.ap)
+    delta = {(s + c * k, a): ref.step(s, a) + (1 - c) * k for s in range(k) for c in (0, 1) for a in letters}
+    return {"letters": letters, "states": 2 * k, "initial": 0,
+            "accepting": sorted(s + c * k for s in ref.accepting for c in (0, 1)), "delta": delta}
+
+
+def random_dfa(rng, n, aps):
+    letters = all_letters(aps)
+    delta = {(s, a): int(rng.integers(n)) for s in range(n) for a in letters}
+    accepting = sorted(int(s) for s in range(n) if rng.random() < 0.4)
+    return {"letters": letters, "states": n, "initial": 0, "accepting": accepting, "delta": delta}
+
+
+def minimal_states(d) -> int:
+    """The state count of labkit's minimal DFA of an explicit DFA."""
+    ap = sorted(set().union(*d["letters"])) if d["letters"] else []
+    edges = [(s, " & ".join(p if p in a else f"!{p}" for p in ap) or "true", t) for (s, a), t in d["delta"].items()]
+    return minimize(from_edges(ap, d["states"], d["initial"], d["accepting"], edges)).n_states
+
+
+def minimal_of(got, problem):
+    d, n_min = problem
+    bad = _explicit_problems(got)
+    if bad:
+        return bad
+    if got["states"] != n_min:
+        return f"returned {got['states']} states, which is not the minimal number"
+    letters = [frozenset(a) for a in d["letters"]]
+    order, seen = [0], {0}
+    for s in order:
+        for a in letters:
+            t = got["delta"][(s, a)]
+            if t not in seen:
+                seen.add(t)
+                order.append(t)
+    if order != list(range(got["states"])):
+        return f"returned states numbered {order[:8]} in breadth-first order, not 0, 1, 2, ..."
+    if list(got["accepting"]) != sorted(set(got["accepting"])):
+        return "returned 'accepting' that is not a sorted list without repeats"
+    return _equivalent(got, lambda z: z in set(d["accepting"]), lambda z, a: d["delta"][(z, a)], d["initial"], letters)
+
+
+@exercise("02-minimise", points=3, reference={"minimise": "labkit.ltl.automata:minimize"},
+          forbid=["labkit.ltl.automata:to_dfa", "labkit.ltl.automata:from_edges"])
+def minimisation(rng):
+    L = all_letters(["a"])
+    two = {"letters": L, "states": 3, "initial": 0, "accepting": [2],
+           "delta": {(0, L[0]): 1, (1, L[0]): 0, (0, L[1]): 2, (1, L[1]): 2, (2, L[0]): 2, (2, L[1]): 2}}
+    yield case("two copies of 'wait for a'", "minimise", two, expect=(two, minimal_states(two)), compare=minimal_of)
+    for text in PAPER[:4]:
+        for make, how in ((explore, "explored by progression"), (doubled, "doubled")):
+            d = make(parse(text))
+            yield case(f"{text}, {how}", "minimise", d, expect=(d, minimal_states(d)), compare=minimal_of)
+    for i in range(6):
+        d = random_dfa(rng, int(rng.integers(3, 10)), ("a", "b")[: 1 + i % 2])
+        yield case(f"a random DFA with unreachable states #{i}", "minimise", d, expect=(d, minimal_states(d)),
+                   compare=minimal_of)
