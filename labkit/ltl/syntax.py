@@ -9,8 +9,10 @@ prints it back so that ``parse(str(f)) == f`` for every tree.
 
 Precedence, loosest first (as in Spot): ``-> <->`` (right-associative), ``xor``,
 ``|``, ``&``, ``U R W M`` (right-associative), then the prefix operators
-``! X F G E``. A word made only of the letters ``F G X E`` (``GF``, ``XE``) is read as
-that chain of prefix operators; a proposition with such a name must be quoted.
+``! X F G E``. As in Spot, a word that starts with the letters ``F G X E`` is read as
+that chain of prefix operators when it is made only of them (``GF``, ``XE``) or when a
+lowercase letter or ``_`` follows (``GFa`` is ``G F a``, ``Emeat@heat`` is
+``E meat@heat``); a proposition with such a name must be quoted (``"Fa"``).
 
 >>> f = parse("E(meat@heat & salad@pers & X E meat@pers)")
 >>> print(f)
@@ -330,6 +332,7 @@ _KEYWORDS = {"true", "false", "xor", "U", "R", "W", "M"}
 _BARE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(@[A-Za-z0-9_]+)?\Z")
 _SPOT_BARE = re.compile(r"[a-zA-Z_][a-zA-Z0-9_]*\Z")
 _PREFIX_RUN = re.compile(r"[FGXE]+\Z")
+_PREFIXED = re.compile(r"([FGXE]+)([a-z_].*)\Z", re.S)   # GFa is G F a, as in Spot
 
 
 def _escape(name: str) -> str:
@@ -337,13 +340,15 @@ def _escape(name: str) -> str:
 
 
 def _quote_labkit(name: str) -> str:
-    if _BARE.match(name) and name not in _KEYWORDS and not _PREFIX_RUN.match(name):
+    if (_BARE.match(name) and name not in _KEYWORDS and not _PREFIX_RUN.match(name)
+            and not _PREFIXED.match(name)):
         return name
     return _escape(name)
 
 
 def _quote_spot(name: str) -> str:
-    if _SPOT_BARE.match(name) and name not in _KEYWORDS and not _PREFIX_RUN.match(name):
+    if (_SPOT_BARE.match(name) and name not in _KEYWORDS and not _PREFIX_RUN.match(name)
+            and not _PREFIXED.match(name)):
         return name
     return _escape(name)
 
@@ -483,8 +488,17 @@ def _tokens(text: str):
                     lab = _LABEL.match(text, end + 1)
                     if lab is None:
                         raise LTLSyntaxError("expected a location label after '@'", text, end + 1)
-                    yield "ap", text[i:lab.end()], i
-                    i = lab.end()
+                    word, end = text[i:lab.end()], lab.end()
+                split = _PREFIXED.match(word)
+                if split:          # GFa -> G F a; Emeat@heat -> E meat@heat
+                    for k, op in enumerate(split.group(1)):
+                        yield ("F" if op == "E" else op), op, i + k
+                    yield "ap", split.group(2), i + len(split.group(1))
+                    i = end
+                    continue
+                if "@" in word:
+                    yield "ap", word, i
+                    i = end
                     continue
                 if word in _WORD_OPS:
                     yield _WORD_OPS[word], word, i

@@ -26,6 +26,9 @@ a, b, c = Prop("a"), Prop("b"), Prop("c")
     ("X F a", Next(Finally(a))),
     ("XF a", Next(Finally(a))),
     ("GF(a)", Globally(Finally(a))),
+    ("GFa", Globally(Finally(a))),
+    ("XEb & Fc", And((Next(Finally(b)), Finally(c)))),
+    ('"Fa" & Fab & F1', And((Prop("Fa"), Finally(Prop("ab")), Prop("F1")))),
     ("E a", Finally(a)),
     ("◇ a ∧ □ ¬ b", And((Finally(a), Globally(Not(b))))),
     ("○ a → b", Implies(Next(a), b)),
@@ -56,7 +59,7 @@ def test_formulas_are_values():
 @settings(max_examples=300, deadline=None)
 @given(st.integers(0, 2**32).map(random.Random), st.integers(0, 12))
 def test_round_trip(rng, size):
-    f = random_formula(rng, aps=("a", "b", "meat@heat", "x y", "U"), size=size)
+    f = random_formula(rng, aps=("a", "b", "meat@heat", "x y", "U", "Fa", "Gmeat@x", "F1"), size=size)
     assert parse(str(f)) == f
     assert parse(to_spot(f)) == f
 
