@@ -161,8 +161,8 @@ class OsqpQP:
             # If the unconstrained minimiser -H^-1 f satisfies every row it is the optimum
             # (KKT with zero multipliers): no OSQP call. (This also avoids OSQP 1.x printing
             # "Polishing not needed" on every solve without an active set, osqp issue #785.)
-            x = dposv(H, -f)[1]  # Cholesky solve, far less overhead than np.linalg.solve
-            if (x >= qp.lower).all() and (x <= qp.upper).all() and (not len(qp.w) or (qp.W @ x <= qp.w).all()):
+            _, x, info = dposv(H, -f)  # Cholesky solve, far less overhead than np.linalg.solve
+            if info == 0 and (x >= qp.lower).all() and (x <= qp.upper).all() and (not len(qp.w) or (qp.W @ x <= qp.w).all()):
                 return Solution(x, "optimal", "unconstrained minimiser feasible", time.perf_counter() - t0)
         m = self.shape[2]
         self._ax[:, :m] = qp.W.T
