@@ -101,8 +101,11 @@ def _cmd_demo(args) -> int:
     """The README's main job: every course figure, then Task 2 executed with its GIF."""
     out = Path(args.out)
     _cmd_render(argparse.Namespace(out=out / "figures", names=None, json=False))
-    return _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True,
+    code = _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True,
                                        displace=None, json=False))
+    print(f"demo: course figures in {out / 'figures'}/, Task 2 animation {out / 'task2' / 'run.gif'}, "
+          f"plots {out / 'task2' / 'ee_path.png'} and {out / 'task2' / 'clearance.png'}")
+    return code
 
 
 # --------------------------------------------------------------------------- grading
