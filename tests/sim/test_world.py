@@ -97,3 +97,38 @@ def test_top_view_labels_every_region(scene, world):
     u, v = cam.project([scene.location("heat").centre], 320, 240)[0].astype(int)
     r, g, b = image[v, u].astype(int)
     assert r > 150 and g < 90 and b < 90
+
+
+def _exact_distance(T1, kind, size, T2, half2):
+    """Distance between a box/cylinder and a box as a convex QP (cvxpy), independent of fcl."""
+    import cvxpy as cp
+
+    a, b = cp.Variable(3), cp.Variable(3)
+    if kind == "box":
+        inside = [cp.abs(a) <= np.asarray(size) / 2]
+    else:
+        inside = [cp.norm(a[:2]) <= size[0], cp.abs(a[2]) <= size[1] / 2]
+    gap = (T1[:3, :3] @ a + T1[:3, 3]) - (T2[:3, :3] @ b + T2[:3, 3])
+    problem = cp.Problem(cp.Minimize(cp.sum_squares(gap)), inside + [cp.abs(b) <= half2])
+    problem.solve()
+    return float(np.sqrt(max(problem.value, 0.0)))
+
+
+def test_clearance_matches_an_independent_convex_distance(scene, world):
+    rng = np.random.default_rng(11)
+    q0 = home_configuration(scene)
+    monitor = ClearanceMonitor({o.name: o.size for o in scene.objects})
+    shapes = [s for s in link_shapes() if s.collide and s.link in GRIPPER_LINKS]
+    for _ in range(4):
+        world.set_arm(q0 + rng.normal(0.0, 0.3, 6))
+        world.set_fingers(rng.uniform(0.0, 1.2, 3))
+        links = {link: world.link_pose(link) for link in GRIPPER_LINKS}
+        poses = {name: world.object_pose(name) for name in world.bodies}
+        got = monitor.distances(links, poses, list(world.bodies))
+        for obj in scene.objects:
+            half = np.asarray(obj.size) / 2
+            exact = min(_exact_distance(links[s.link] @ s.pose, s.kind, s.size, poses[obj.name], half)
+                        for s in shapes)
+            assert got[obj.name] == pytest.approx(exact, abs=1e-4)
+    world.set_arm(q0)
+    world.set_fingers(0.0)
