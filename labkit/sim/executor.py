@@ -20,20 +20,22 @@ A controller goal is the paper's: the task error x~ is the signed distance of th
 effector to a horizontal plane at the goal height (§3.3), the goal region's four lateral
 planes are keep-in VFIs, the table and the walls are keep-out planes, and every
 non-manipulated object gets a semi-infinite cylinder cut by a plane above its top
-(eq. 4-6). All of this geometry is rebuilt from the simulator at every control step,
-so an object moved during execution is avoided (and a displaced object to be grasped
-is followed). A goal is reached when the end effector is inside the region, within
-``tol`` of the height, pointing down; a phase that does not finish within ``timeout``
-seconds raises :class:`~labkit.errors.SimulationError`.
+(eq. 4-6). The object poses are read from the simulator at every control step and the
+goal is rebuilt as soon as any of them has moved (by 0.5 mm), so an object moved during
+execution is avoided, and a displaced object to be grasped is followed. A goal is
+reached when the end effector is inside the region, within ``tol`` of the height,
+pointing down; a phase that does not finish within ``timeout`` seconds raises
+:class:`~labkit.errors.SimulationError`.
 
 Integration: every control period (10 ms, Kinova's 100 Hz) the QP's joint velocity is
 integrated exactly (``q += q_dot * dt``) and written into PyBullet with
 ``resetJointState`` (position and velocity), while velocity motors carry the same
-``q_dot`` through the physics sub-steps so that the held object, welded to the hand by
-a fixed constraint, follows. We reset kinematically rather than trust motor tracking
-because the controller is kinematic (the paper's robot takes velocity commands), the
-limits are then checked on exactly the commanded signal, and the run stays
-bit-for-bit repeatable with the fixed time step.
+``q_dot`` through the physics step so that the held object, welded to the hand by a
+fixed constraint, follows. (From GRASP to PLACE, PyBullet ignores contacts between that
+object and the robot: the fingers close onto it kinematically.) We reset kinematically
+rather than trust motor tracking because the controller is kinematic (the paper's robot
+takes velocity commands), the limits are then checked on exactly the commanded signal,
+and the run stays bit-for-bit repeatable with the fixed time step.
 """
 from __future__ import annotations
 
@@ -47,7 +49,7 @@ from labkit.planning import INTER
 from labkit.robot.jaco import jaco
 from labkit.sim import urdf
 from labkit.sim.clearance import GRIPPER_LINKS, ClearanceMonitor
-from labkit.sim.world import TIME_STEP, base_pose
+from labkit.sim.world import TIME_STEP, base_pose, pose_matrix
 
 CONTROL_PERIOD = 0.01
 """Controller period (s): Kinova's velocity interface runs at 100 Hz."""
@@ -138,8 +140,8 @@ class StepRecord:
 
 @dataclass
 class Execution:
-    """The log of a run, per control step (after it): time ``t`` (s), ``q``, ``qd`` (the
-    commanded joint velocity), ``ee`` (EE position, m), ``step_of`` (plan step index),
+    """The log of a run, per control step: ``t`` (s, the end of the step), ``q`` at that
+    time, ``qd`` (the joint velocity commanded during the step), ``ee`` (EE position, m), ``step_of`` (plan step index),
     ``clearance`` (steps, obstacles; +inf where an obstacle was being manipulated),
     ``objects`` (steps, objects, 3: positions read from PyBullet), ``fingers`` (steps, 3:
     proximal finger angles, rad); the
@@ -164,7 +166,7 @@ class Execution:
     @property
     def sim_seconds(self) -> float:
         """Simulated time (s)."""
-        return float(self.t[-1] + CONTROL_PERIOD) if len(self.t) else 0.0
+        return float(self.t[-1]) if len(self.t) else 0.0
 
     @property
     def min_clearance(self) -> float:
@@ -230,18 +232,13 @@ class Displacement:
 class _Run:
     """The mutable state of one execution: the arm, the gripper, the log."""
 
-    def __init__(self, world, plan_steps, params: Params, controller, frame_every, frame_size,
-                 displace, on_step):
+    def __init__(self, world, params: Params, controller, frame_every, frame_size, displace):
         from labkit.control import Plane
         from labkit.control.scene import keep_out_planes
 
         self.world, self.scene, self.params = world, world.scene, params
-        self.nodes = plan_steps
-        self.controller = controller
-        self.arm = controller.arm
-        self.q = None
-        self.frame_every, self.frame_size = frame_every, frame_size
-        self.displace, self.on_step = displace, on_step
+        self.controller, self.arm, self.q = controller, controller.arm, None
+        self.frame_every, self.frame_size, self.displace = frame_every, frame_size, displace
         scene = self.scene
         top = scene.table.top
         self.top = top
@@ -262,8 +259,7 @@ class _Run:
         self.static_poses = {w.name: _box_pose(w.centre) for w in scene.walls}
         self.static_poses["table"] = _box_pose(scene.table.centre)
         self.gripper_links = [world.links[name] for name in GRIPPER_LINKS]
-        self.log = {key: [] for key in ("t", "q", "qd", "ee", "fingers", "step", "clearance",
-                                                  "objects")}
+        self.log = {key: [] for key in ("t", "q", "qd", "ee", "fingers", "step", "clearance", "objects")}
         self.frames, self.render_seconds = [], 0.0
         self._goal_key, self._goal = None, None
         self.poses = self.object_poses()
@@ -275,7 +271,6 @@ class _Run:
     def gripper_poses(self) -> dict:
         states = p.getLinkStates(self.world.robot, self.gripper_links, computeForwardKinematics=True,
                                  physicsClientId=self.world.client)
-        from labkit.sim.world import pose_matrix
         return {name: pose_matrix(s[4], s[5]) for name, s in zip(GRIPPER_LINKS, states)}
 
     def arrangement(self, poses=None) -> dict:
@@ -309,7 +304,7 @@ class _Run:
         if support and self.held is not None:  # the held box rests on the table: not a contact
             dist["table"] = self.monitor.distances(links, poses, ["table"])["table"]
         row = np.array([dist.get(n, np.inf) for n in self.names])
-        self.log["t"].append(self.k * CONTROL_PERIOD)
+        self.log["t"].append((self.k + 1) * CONTROL_PERIOD)  # the time the logged state holds
         self.log["q"].append(self.q.copy())
         self.log["qd"].append(np.asarray(qd, float).copy())
         self.log["ee"].append(links["jaco_link_6"][:3, 3])
@@ -428,7 +423,7 @@ class _Run:
         self.held = name
         self.offset = float(T_hand[2, 3] - (T_obj[2, 3] - self.scene.object(name).size[2] / 2))
 
-    def _collide(self, name: str, enable: bool) -> None:
+    def set_collisions(self, name: str, enable: bool) -> None:
         world = self.world
         for link in range(-1, p.getNumJoints(world.robot, physicsClientId=world.client)):
             p.setCollisionFilterPair(world.robot, world.bodies[name], link, -1, int(enable),
@@ -491,7 +486,7 @@ def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 
     scene = world.scene
     arm = jaco(base=base_pose(scene))
     controller = Controller(arm, eta=params.eta, lam=params.lam, d_safe=params.d_safe, backend="osqp")
-    run = _Run(world, plan.nodes, params, controller, frame_every, frame_size, displace, on_step)
+    run = _Run(world, params, controller, frame_every, frame_size, displace)
     run.q = np.array(home_configuration(scene) if q0 is None else q0, dtype=float)
     world.set_arm(run.q)
     world.set_fingers(run.fingers)
@@ -505,14 +500,14 @@ def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 
         where = f"step {index} ({node.action}{' ' + target if target else ''} {prev.ee} -> {node.ee})"
         try:
             if node.action == "GRASP":
-                run._collide(target, False)
+                run.set_collisions(target, False)
             for phase in motion_phases(node.action, node.ee):
                 if phase.kind == "reach":
                     run.reach(phase, node.ee, index, target, manipulated, support, where)
                 else:
                     run.gripper(phase.kind == "close", index, target, manipulated, support)
             if node.action == "PLACE":
-                run._collide(target, True)
+                run.set_collisions(target, True)
             record.status = "done"
         except SimulationError as exc:
             if raise_on_failure:
