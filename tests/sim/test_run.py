@@ -140,3 +140,10 @@ def test_cli_run_writes_report_gif_and_plots(tmp_path):
     assert names == ["clearance.png", "ee_path.png", "run.gif", "run.json"]
     gif = Image.open(tmp_path / "run.gif")
     assert gif.n_frames > 5 and gif.info["duration"] == 100 and gif.size == (320, 240)
+
+
+def test_displacing_the_held_object_fails_the_run_with_a_clear_message():
+    # control step 1300 (13 s) falls in "HOLD meat from prep to inter"
+    report = execute_task(None, "E meat@heat", displace="meat:0.02,0@1300", progress=False).report
+    assert not report["success"] and not report["completed"]
+    assert "it is in the gripper at control step 1300" in report["error"]

@@ -132,3 +132,16 @@ def test_clearance_matches_an_independent_convex_distance(scene, world):
             assert got[obj.name] == pytest.approx(exact, abs=1e-4)
     world.set_arm(q0)
     world.set_fingers(0.0)
+
+
+def test_scene_snapshots_are_registered_figures():
+    from labkit.figures import registry
+    from labkit.sim import viz
+
+    figures = registry()
+    for name in ("sim_scene_overview", "sim_scene_top", "sim_task1_last_frame", "sim_task2_last_frame",
+                 "sim_task2_ee_path", "sim_task2_clearance", "sim_reactivity"):
+        assert figures[name] is viz.FIGURES[name]
+    image = np.asarray(viz.sim_scene_overview())
+    assert image.shape == (240, 320, 3)          # LABKIT_FAST shrinks it
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 50   # a real picture, not a blank frame
