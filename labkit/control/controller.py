@@ -33,11 +33,12 @@ sideways cannot close around an object standing on the table, nor set one down u
 The yaw about the vertical stays free. Turn it off for the planar arm.
 
 **Failures:** ``result.qdot`` is never NaN and never stale. If the QP is infeasible (or
-the solver stalls), only the region rows are relaxed first -- they are the rows the
-robot is expected to violate, since it starts outside the target region -- and the
-command is then marked ``"relaxed"`` (a normal motion, see :meth:`Controller.step`). If
-it is still infeasible the controller returns the safe stop ``q_dot = 0`` (not a
-least-violating command): it keeps every keep-out row whose distance is still at or
+the solver stalls), the controller solves the *least-violating* QP in the region rows
+only -- they are the rows the robot is expected to violate, since it starts outside
+the target region -- keeping every other row hard; the command is then marked
+``"relaxed"`` (a normal motion, see :meth:`Controller.step`). If that is infeasible too
+(the keep-out, cylinder and joint rows contradict each other), the controller returns
+the safe stop ``q_dot = 0``: it keeps every keep-out row whose distance is still at or
 above its safe value, every damper and every velocity limit; status
 ``"infeasible-safe-stop"``. If the solver fails (or returns rows violated by more than
 :data:`~labkit.control.qp.FEASIBILITY_TOL`), ``q_dot = 0`` with ``"solver-failed"``.
@@ -62,8 +63,8 @@ from labkit.errors import ControlError
 
 STATUSES = ("optimal", "relaxed", "infeasible-safe-stop", "solver-failed")
 
-#: Fractions of ``max_approach`` tried, in order, for the region rows when eq. (2) is infeasible.
-RELAX = (0.25, 0.0)
+#: Penalty on the squared slacks of the region rows in the least-violating QP (see Controller.step).
+RHO_SOFT = 1e3
 
 
 @dataclass(frozen=True, eq=False)
@@ -266,27 +267,21 @@ class Controller:
     def step(self, q, goal: Goal) -> StepResult:
         """One control step: kinematics, rows, QP; a safe stop on infeasible or failed solves.
 
-        If eq. (2) is infeasible (or so nearly infeasible that the solver fails), the
-        demand of the violated region rows is relaxed along
-        :data:`RELAX` (fractions of ``max_approach``; the last, 0, only forbids receding
-        from the region) and the QP solved again: status ``"relaxed"``, a normal command.
-        Keep-out, cylinder and joint rows are never relaxed. If even that fails: ``q_dot =
-        0`` with ``"infeasible-safe-stop"`` (or ``"solver-failed"``).
+        If eq. (2) is infeasible (or so nearly infeasible that the solver fails), the same
+        QP is solved with the four region rows made soft (:meth:`QP.soften`, penalty
+        :data:`RHO_SOFT`): the least-violating approach to the region that keeps every
+        keep-out, cylinder and joint row. Status ``"relaxed"``, a normal command; the
+        region rows' ``residual`` is then negative by the relaxation. If even that is
+        infeasible: ``q_dot = 0`` with ``"infeasible-safe-stop"`` (or ``"solver-failed"``).
         """
         qp, (x_tilde, down, p, clearance, on) = self.assemble(q, goal)
         sol, status, seconds = self.solve(qp), "optimal", 0.0
-        faces = slice(0, 4)  # the region rows come first
-        for fraction in RELAX if sol.status != "optimal" else ():
+        if sol.status != "optimal":
             seconds += sol.seconds
-            w = qp.w.copy()
-            w[faces] = np.maximum(w[faces], -fraction * self.max_approach)
-            relaxed = QP(qp.A, qp.b, qp.lam, qp.W, w, qp.lower, qp.upper)
-            sol = self.solve(relaxed)
-            if sol.status == "optimal":
-                qp, status = relaxed, "relaxed"
-                break
+            sol = self.solve(qp.soften(4, RHO_SOFT))  # the region rows come first
+            status = "relaxed"
         if sol.status == "optimal":
-            qdot = sol.x
+            qdot = sol.x[: self.arm.n]
         else:
             qdot = np.zeros(self.arm.n)
             status = "infeasible-safe-stop" if sol.status == "infeasible" else "solver-failed"

@@ -11,8 +11,11 @@ backends solve the same :class:`QP` and return a :class:`Solution` whose ``statu
   compiles it on the first solve only; it is solved by Clarabel (interior point).
 - :class:`OsqpQP` calls OSQP directly: a fixed sparsity pattern (dense ``W``, identity
   for the box) set up once, then ``update(Px=, q=, Ax=, l=, u=)`` and a warm-started
-  solve with ``eps = 1e-6`` and polishing. If ADMM does not converge (max iterations,
-  rare), that QP is handed to the cvxpy backend.
+  solve with ``eps = 1e-6`` and polishing. Before calling OSQP it checks the
+  unconstrained minimiser (optimal when it meets every row) and, when that misses rows
+  by under 1e-3 only, one KKT-verified active-set step: there OSQP's polishing finds no
+  active set (and OSQP 1.x prints a line per solve, osqp issue #785). If ADMM does not
+  converge (max iterations, rare), that QP is handed to the cvxpy backend.
 """
 from __future__ import annotations
 
@@ -26,6 +29,10 @@ from labkit.errors import ControlError
 
 #: A returned x may violate a row by at most this much (rad/s units of the row) to count as optimal.
 FEASIBILITY_TOL = 1e-5
+
+#: The OSQP backend returns the unconstrained minimiser when it violates no row by more than this,
+#: and tries one active-set step (:func:`active_set_step`) when it violates rows by at most NEAR_TOL.
+SHORTCUT_TOL, NEAR_TOL = 1e-6, 1e-3
 
 
 class InfeasibleQP(ControlError, ValueError):
@@ -55,6 +62,20 @@ class QP:
         r = self.A @ x + self.b
         return float(r @ r + self.lam * x @ x)
 
+    def soften(self, k: int, rho: float, s_max: float = 10.0) -> "QP":
+        """The least-violating form: the first ``k`` rows get slacks ``0 <= s <= s_max``.
+
+        Variables ``[x; s]``; rows ``W_i x - s_i <= w_i`` for ``i < k``; the cost gains
+        ``rho |s|^2``. Always feasible when the other rows and the bounds are.
+        """
+        (t, n), m = self.A.shape, len(self.w)
+        A = np.zeros((t + k, n + k))
+        A[:t, :n], A[t:, n:] = self.A, np.sqrt(rho) * np.eye(k)
+        W = np.zeros((m, n + k))
+        W[:, :n], W[:k, n:] = self.W, -np.eye(k)
+        return QP(A, np.concatenate([self.b, np.zeros(k)]), self.lam, W, self.w,
+                  np.concatenate([self.lower, np.zeros(k)]), np.concatenate([self.upper, np.full(k, s_max)]))
+
 
 @dataclass(frozen=True, eq=False)
 class Solution:
@@ -75,6 +96,30 @@ def _accept(qp: QP, x, detail: str, t0: float) -> Solution:
     if worst > FEASIBILITY_TOL:
         return Solution(None, "failed", f"{detail}: rows violated by {worst:.2e}", time.perf_counter() - t0)
     return Solution(x, "optimal", detail, time.perf_counter() - t0)
+
+
+def active_set_step(H, f, qp: QP, x):
+    """One active-set step of eq. (2) from its unconstrained minimiser ``x``; None if not optimal.
+
+    The rows (and bounds) ``x`` violates are made equalities: ``x* = x - H^-1 G_a^T mu`` with
+    ``(G_a H^-1 G_a^T) mu = G_a x - h_a``. The result is returned only if it passes the KKT
+    test of a convex QP (``mu >= 0``, every other row and bound met), so it is *the* optimum.
+    """
+    G = np.vstack([qp.W, np.eye(len(x)), -np.eye(len(x))])
+    h = np.concatenate([qp.w, qp.upper, -qp.lower])
+    act = G @ x - h > SHORTCUT_TOL
+    Ga = G[act]
+    if not 0 < len(Ga) <= len(x):
+        return None
+    HiG = np.linalg.solve(H, Ga.T)
+    try:
+        mu = np.linalg.solve(Ga @ HiG, Ga @ x - h[act])
+    except np.linalg.LinAlgError:
+        return None
+    x = x - HiG @ mu
+    if (mu < 0).any() or (G @ x - h).max() > SHORTCUT_TOL:
+        return None
+    return np.minimum(np.maximum(x, qp.lower), qp.upper)
 
 
 class CvxpyQP:
@@ -158,12 +203,17 @@ class OsqpQP:
         H.flat[:: len(H) + 1] += qp.lam  # + lam I
         f = qp.A.T @ qp.b
         if qp.lam > 0:
-            # If the unconstrained minimiser -H^-1 f satisfies every row it is the optimum
-            # (KKT with zero multipliers): no OSQP call. (This also avoids OSQP 1.x printing
-            # "Polishing not needed" on every solve without an active set, osqp issue #785.)
+            # If the unconstrained minimiser -H^-1 f meets every row (to SHORTCUT_TOL) it is
+            # the optimum (KKT with zero multipliers): no OSQP call.
             _, x, info = dposv(H, -f)  # Cholesky solve, far less overhead than np.linalg.solve
-            if info == 0 and (x >= qp.lower).all() and (x <= qp.upper).all() and (not len(qp.w) or (qp.W @ x <= qp.w).all()):
+            worst = qp.violation(x) if info == 0 else np.inf
+            if worst <= SHORTCUT_TOL:
+                x = np.minimum(np.maximum(x, qp.lower), qp.upper)
                 return Solution(x, "optimal", "unconstrained minimiser feasible", time.perf_counter() - t0)
+            if worst <= NEAR_TOL:  # barely violated rows: ADMM cannot see them active either
+                x = active_set_step(H, f, qp, x)
+                if x is not None:
+                    return Solution(x, "optimal", "one active-set step (KKT verified)", time.perf_counter() - t0)
         m = self.shape[2]
         self._ax[:, :m] = qp.W.T
         self._l[m:], self._u[:m], self._u[m:] = qp.lower, qp.w, qp.upper

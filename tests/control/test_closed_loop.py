@@ -79,3 +79,29 @@ def test_fifty_random_start_poses_reach_random_regions_safely(paper):
           f"(closest {closest * 1e3:.2f} mm, keep-out rows active in {active_runs} runs); "
           f"worst envelope excess {worst_envelope:.2e} m")
     assert active_runs >= 10  # the safety rows were really exercised
+
+
+# Start low (6 cm above the table) on the far side of an object from the target region: the
+# straight way in crosses the object's cylinder, so the hand must slide around it.
+BESIDE = [((-0.62, 0.30), "heat"), ((-0.40, 0.30), "heat"), ((0.62, 0.30), "cool"), ((0.40, 0.30), "cool"),
+          ((-0.30, -0.28), "pers-2"), ((-0.30, -0.42), "pers-2"), ((-0.62, 0.0), "book"), ((0.62, 0.0), "pen")]
+
+
+def test_the_hand_slides_around_objects_in_its_way(paper, capfd):
+    from labkit.control import Goal, Region
+    from labkit.control.scene import object_cylinders
+
+    ctl, top = Controller(paper.arm, eta=ETA), paper.top
+    for start, target in BESIDE:
+        pre = Goal(Region([*start, top + 0.1], [0.05, 0.05, 0.2]), top + 0.06, paper.keep_out,
+                   object_cylinders(paper.scene))
+        q0 = simulate(ctl, paper.q_ready, pre, T, until=reached(pre, 0.0))["q"][-1]
+        goal = paper.goal(target, top + 0.06)
+        log = simulate(ctl, q0, goal, T, dt=DT, until=reached(goal, 0.0))
+        n_planes, k = 4 + len(goal.keep_out), len(goal.cylinders)
+        zones = np.maximum(log["clearance"][:, n_planes:n_planes + k], log["clearance"][:, n_planes + k:])
+        assert len(log["t"]) < T / DT, f"{start} -> {target}: not reached in {T} s"
+        assert log["active"][:, n_planes:].any(), f"{start} -> {target}: no cylinder row was ever active"
+        assert zones.min() >= -1e-3 and log["clearance"][:, 4:n_planes].min() >= -1e-3
+        assert set(log["status"]) <= {"optimal", "relaxed"}
+    assert "Polishing" not in capfd.readouterr().out  # OSQP 1.x's unguarded message (osqp #785)
