@@ -65,6 +65,7 @@ def control_step(quick: bool) -> list:
 
     rows = measure(rows_only, reps=reps, warmup=50)
     qps = [fast.assemble(q, goal)[0] for q in states]
+    by_osqp = sum(fast.solve(qp).detail.startswith("osqp") for qp in qps)
     nqp = _cycle(qps)
     solve = measure(lambda: fast.solve(nqp()), reps=reps, warmup=50)
     slow_reps = max(30, reps // 20)
@@ -74,7 +75,8 @@ def control_step(quick: bool) -> list:
             target="<= 150 us", ok=step["median"] <= 150e-6, note="7 planes, 3 cylinders, joint limits"),
         row("  kinematics (pose + 6x6 Jacobian)", kin["median"], reps, unit="us"),
         row("  rows (VFI rows, task, joint box)", rows["median"], reps, unit="us"),
-        row("  solve (OSQP, warm, eps 1e-6 + polish)", solve["median"], reps, unit="us"),
+        row("  solve (OSQP, warm, eps 1e-6 + polish)", solve["median"], reps, unit="us",
+            note=f"{by_osqp}/{len(qps)} states need OSQP itself (active rows)"),
         row("control step, cvxpy (DPP, Clarabel)", cvx["median"], slow_reps, unit="us"),
         ratio_row("cvxpy step / OSQP step", cvx["median"], step["median"], slow_reps),
     ]
