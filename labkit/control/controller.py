@@ -112,7 +112,8 @@ class StepResult:
     for planes, ``sqrt(D) - R`` for cylinder sides, ``d_top`` for tops; negative means the
     row's safe value is not met), ``on`` (False for a switched-off cylinder row),
     ``residual = w - W qdot`` (>= 0 when the row holds) and ``active`` (on and tight to
-    1e-6). ``qp`` holds the problem solved; ``seconds`` the solver's wall time.
+    1e-6). ``qp`` is the step's eq. (2) problem (after a ``"relaxed"`` command its region
+    rows show negative residuals); ``seconds`` the solvers' wall time.
     """
 
     qdot: np.ndarray
@@ -131,7 +132,7 @@ class StepResult:
 
     @property
     def ok(self) -> bool:
-        """True when the command is the QP's optimum (not a safe stop)."""
+        """True when the command is a motion (``"optimal"`` or ``"relaxed"``), False on a safe stop."""
         return self.status in ("optimal", "relaxed")
 
 
