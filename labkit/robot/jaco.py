@@ -30,7 +30,8 @@ Q_MIN = np.radians([-np.inf, 47.0, 19.0, -np.inf, -np.inf, -np.inf])
 Q_MAX = np.radians([np.inf, 313.0, 341.0, np.inf, np.inf, np.inf])
 QD_MAX = np.radians([36.0, 36.0, 36.0, 48.0, 48.0, 48.0])
 
-#: Kinova's "home" configuration of the j2n6s300 (rad).
+#: Kinova's "home" configuration of the j2n6s300 (rad). With the base at the origin the
+#: hand (frame 6) is at (0.2142, -0.2576, 0.5109) m; Kinova publishes about (0.21, -0.26, 0.51).
 Q_HOME = np.radians([275.0, 167.5, 57.5, 240.0, 82.5, 75.0])
 
 
@@ -40,6 +41,8 @@ def jaco(base=None, tool=None) -> SerialArm:
     >>> arm = jaco()
     >>> arm.n, round(float(np.degrees(arm.qd_max[0])), 1)
     (6, 36.0)
+    >>> arm.ee_pose(Q_HOME)[:3, 3].round(4)
+    array([ 0.2142, -0.2576,  0.5109])
     """
     return SerialArm(
         name="jaco2_j2n6s300",
