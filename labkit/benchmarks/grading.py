@@ -43,7 +43,7 @@ def _references() -> dict:
     return refs
 
 
-def _broken(nb: dict, kind: str, name: str, refs: dict) -> dict | None:
+def _broken(nb: dict, kind: str, name: str, refs: dict, first: bool = True) -> dict | None:
     """A copy of an instructor notebook broken in the way ``kind`` says (None: leave it out)."""
     from labkit.grading.markers import student_source
     from labkit.grading.release import cell_source, exercise_of, release_notebook
@@ -54,7 +54,7 @@ def _broken(nb: dict, kind: str, name: str, refs: dict) -> dict | None:
     exercise_cells = [i for i, c in enumerate(nb["cells"]) if exercise_of(c)]
     for n, i in enumerate(exercise_cells):
         src = cell_source(nb["cells"][i])
-        if kind == "hangs" and n == 0:
+        if kind == "hangs" and n == 0 and first:  # one exercise of the course hangs
             bad = student_source(src).replace("raise NotImplementedError()", "while True:\n        pass")
         elif kind == "raises":
             bad = student_source(src).replace("NotImplementedError()", "RuntimeError('broken')")
@@ -94,7 +94,8 @@ def make_class(dest: Path, n: int) -> list[str]:
             elif kind == "released":
                 data = release_notebook(nb, name)
             else:
-                data = _broken(nb, broken_kind if broken_kind != "missing" or j == 0 else "wrong", name, refs)
+                data = _broken(nb, broken_kind if broken_kind != "missing" or j == 0 else "wrong", name, refs,
+                               first=j == 0)
             if data is not None:
                 (folder / name).write_text(notebook_text(data), encoding="utf-8")
         kinds.append(kind if kind != "broken" else f"broken:{broken_kind}")

@@ -31,7 +31,7 @@ class Limits:
     """Per-exercise wall time (s), per-notebook wall time (s), memory (MiB) and the size
     cap (MiB) of any file the student's code writes, stdout and stderr included."""
 
-    exercise_s: float = 60.0
+    exercise_s: float = 20.0
     notebook_s: float = 300.0
     memory_mb: int = 2048
     output_mb: int = 8

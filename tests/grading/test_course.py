@@ -103,7 +103,9 @@ def test_exercise_cells_follow_the_conventions(notebook):
                 used = {n.id for n in ast.walk(t) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
                 if used & names:
                     problems.append(f"cell {j} uses {sorted(used & names)}, the student's answer to "
-                                    f"{meta['exercise']} (later cells should use labkit's reference)")
+                                    f"{meta['exercise']}, without the visible-check metadata "
+                                    f"{{\"labkit\": {{\"check\": \"{meta['exercise']}\"}}}} (other later "
+                                    f"cells should use labkit's reference)")
             names -= _bound_names(t)  # rebound (e.g. imported from labkit) from here on
     released = release_notebook(nb, notebook)
     for i, cell in enumerate(released["cells"]):
