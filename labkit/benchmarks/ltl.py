@@ -6,6 +6,7 @@
   3^n edges — inherent to the language (every subset of visited goals is a state).
   The construction examines one letter class per edge-cube, not 2^n letters per state;
   the ``note`` gives both counts.
+- ``dfa_cold``: φ2 built once in a fresh process (nothing cached), also <= 20 ms.
 - ``dfa_step``: ``DFA.step`` as the planner calls it (cached) and uncached.
 - ``dfa_vs_mona``: side by side with ltlf2dfa + MONA when both are installed (``mona``
   on PATH and the ``ltlf2dfa`` package); a note row otherwise. Neither is a dependency.
@@ -15,6 +16,7 @@ from __future__ import annotations
 import importlib.util
 import re
 import shutil
+import time
 
 from labkit.benchmarks.timing import measure, ratio_row, row
 from labkit.ltl import parse, to_dfa
@@ -52,6 +54,32 @@ def bench_dfa(quick: bool) -> list:
                         note=f"{got[0]} states, {got[1]} edges (paper: {expected[0]}, {expected[1]})",
                         **extra))
     return rows
+
+
+_COLD = """
+import time
+from labkit.ltl import parse, to_dfa
+t0 = time.perf_counter()
+dfa = to_dfa(parse({formula!r}))
+_ = dfa.edges
+print(time.perf_counter() - t0)
+"""
+
+
+def bench_cold(quick: bool) -> list:
+    """φ2 built once in a fresh Python process: no formula is interned or cached yet."""
+    import statistics
+    import subprocess
+    import sys
+
+    samples = []
+    for _ in range(3 if quick else 9):
+        out = subprocess.run([sys.executable, "-c", _COLD.format(formula=PHI2)],
+                             capture_output=True, text=True, check=True)
+        samples.append(float(out.stdout))
+    median = statistics.median(samples)
+    return [row("dfa phi2, first build in a fresh process", median, len(samples),
+                target="<= 20 ms", ok=median <= 0.020, note="import time excluded")]
 
 
 def coverage(n: int) -> str:
@@ -127,16 +155,20 @@ def bench_vs_mona(quick: bool) -> list:
         ("fig3", "F(p0) & F(p1) & F(p2)"),
         ("coverage n=6", " & ".join(f"F(p{i})" for i in range(1, 7))),
     ]
-    if not quick:
-        cases.append(("coverage n=8", " & ".join(f"F(p{i})" for i in range(1, 9))))
+    if not quick:   # n = 7 takes ltlf2dfa about 30 s, n = 8 more than 5 minutes
+        cases.append(("coverage n=7", " & ".join(f"F(p{i})" for i in range(1, 8))))
     rows = []
     for name, text in cases:
         ours_f = parse(text)
-        reps = 3 if quick else 10
+        reps = 1 if name.startswith("coverage") else 3 if quick else 10
         ours = measure(lambda: _build(ours_f), reps=reps, warmup=1)
-        theirs = measure(lambda: parser(text).to_dfa(), reps=reps, warmup=1)
+        t0 = time.perf_counter()
+        dot = parser(text).to_dfa()           # also the warm-up run
+        first = time.perf_counter() - t0
+        theirs = {"median": first, "reps": 1} if reps == 1 else \
+            measure(lambda: parser(text).to_dfa(), reps=reps, warmup=0)
         dfa = _build(ours_f)
-        states, edges = _dot_counts(parser(text).to_dfa())
+        states, edges = _dot_counts(dot)
         rows.append(row(f"dfa {name}: ltlf2dfa+MONA", theirs["median"], theirs["reps"],
                         note=f"{states} states, {edges} edges (incl. MONA's subprocess)"))
         rows.append(row(f"dfa {name}: labkit", ours["median"], ours["reps"],
@@ -149,6 +181,7 @@ def bench_vs_mona(quick: bool) -> list:
 BENCHMARKS = {
     "dfa": bench_dfa,
     "dfa_coverage": bench_coverage,
+    "dfa_cold": bench_cold,
     "dfa_step": bench_step,
     "dfa_vs_mona": bench_vs_mona,
 }
