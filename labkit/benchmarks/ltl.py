@@ -170,6 +170,7 @@ def bench_vs_mona(quick: bool) -> list:
         dfa = _build(ours_f)
         states, edges = _dot_counts(dot)
         rows.append(row(f"dfa {name}: ltlf2dfa+MONA", theirs["median"], theirs["reps"],
+                        unit="s" if theirs["median"] > 2 else "ms",
                         note=f"{states} states, {edges} edges (incl. MONA's subprocess)"))
         rows.append(row(f"dfa {name}: labkit", ours["median"], ours["reps"],
                         note=f"{dfa.n_states} states, {dfa.n_edges} edges"))
