@@ -1,11 +1,13 @@
-"""Closed loop with the kinematic JACO (q <- q + dt q_dot, no simulator) in the paper's scene.
+"""Closed loop with the kinematic JACO (q <- q + dt q_dot at 100 Hz, no simulator), paper's scene.
 
 50 random start poses (around a gripper-down pose, +-0.5 rad per joint) to random target
-regions at random heights. Stated time: within T = 10 s the end effector is inside the
-region's lateral faces, within 1 cm of the target height (or of the table's margin, for
-targets drawn below it) and within 0.05 rad of pointing down. Known limitation of a local controller: from a few starts the arm folds into the
-J3 limit next to the base (book/pen regions) and stops there, feasibly but short of the
-height; those runs must end at a joint limit and are at most 3 of 50.
+regions at random heights (3 cm below to 20 cm above the table top). Stated time: within
+T = 10 s the end effector is inside the region's lateral faces, within 1 cm of the
+target height (or of the table's margin, for targets drawn below it) and within 0.05 rad
+of pointing down. Known limitation of a local controller: from a few starts the arm
+folds into the J3 limit next to the base (book/pen regions) and stops there, feasibly
+but short of the height; those runs must end at a joint limit and are at most 3 of 50.
+A second test starts low behind an object, so the hand must slide around its cylinder.
 """
 import numpy as np
 
