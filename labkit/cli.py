@@ -66,7 +66,8 @@ def _cmd_run(args) -> int:
               f"final arrangement as planned: {report['arrangement_matches']})")
         if report.get("error"):
             print(f"failed: {report['error']}")
-        print(f"min clearance: {report['min_clearance_m']:.4f} m; "
+        clearance = report["min_clearance_m"]
+        print(f"min clearance: {'-' if clearance is None else f'{clearance:.4f} m'}; "
               f"sim {report['sim_seconds']:.1f} s in {report['wall_seconds']:.1f} s wall")
         for path in report.get("files", []):
             print(f"wrote {path}")

@@ -9,7 +9,8 @@ plan (:func:`labkit.sim.executor.execute`) and judges the run **from the simulat
   the end of every plan step, each computed from the objects' simulated positions) must
   be accepted by the task's DFA;
 - ``min_clearance_m`` >= 0: the gripper and the held object never touched a
-  non-manipulated object, a wall or the table (fcl, every control step);
+  non-manipulated object, a wall or the table (fcl, every control step; ``None`` if
+  nothing was measured, e.g. an empty plan);
 - no joint position or velocity limit was exceeded by the commanded motion.
 
 ``success`` is all four together and a run that finished every step.
@@ -175,8 +176,8 @@ def execute_task(scene=None, task: str = "task2", out=None, gif: bool = False, d
         "final_arrangement": final,
         "planned_final_arrangement": planned,
         "arrangement_matches": final == planned,
-        "min_clearance_m": ex.min_clearance,
-        "min_clearance_by_obstacle_m": {n: float(v) for n, v in zip(ex.clearance_names, _col_min(ex.clearance))},
+        "min_clearance_m": _finite(ex.min_clearance),
+        "min_clearance_by_obstacle_m": {n: _finite(v) for n, v in zip(ex.clearance_names, _col_min(ex.clearance))},
         **arm_limits,
         "steps": [s.to_json() for s in ex.steps],
         "plan": plan.narration()[1:],
@@ -192,7 +193,8 @@ def execute_task(scene=None, task: str = "task2", out=None, gif: bool = False, d
         "files": [],
     }
     report["success"] = bool(completed and report["trace_accepted"] and report["arrangement_matches"]
-                             and report["min_clearance_m"] >= 0.0 and arm_limits["limits_ok"])
+                             and (report["min_clearance_m"] is None or report["min_clearance_m"] >= 0.0)
+                             and arm_limits["limits_ok"])
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
@@ -208,6 +210,11 @@ def execute_task(scene=None, task: str = "task2", out=None, gif: bool = False, d
     else:
         report["wall_seconds"] = time.perf_counter() - t_wall
     return TaskRun(report, ex, result, scene)
+
+
+def _finite(x) -> float | None:
+    """A float for JSON, None when nothing was measured (+inf)."""
+    return float(x) if np.isfinite(x) else None
 
 
 def _col_min(a: np.ndarray) -> np.ndarray:

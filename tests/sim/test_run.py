@@ -129,7 +129,10 @@ def test_cli_run_writes_report_gif_and_plots(tmp_path):
     r = subprocess.run([sys.executable, "-m", "labkit.cli", "run", "--task", "E meat@heat", "--out",
                         str(tmp_path), "--gif"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    report = json.loads((tmp_path / "run.json").read_text())
+    def no_infinity(name):
+        raise AssertionError(f"run.json is not strict JSON: {name}")
+
+    report = json.loads((tmp_path / "run.json").read_text(), parse_constant=no_infinity)
     for key in ("success", "trace_accepted", "final_arrangement", "min_clearance_m", "steps",
                 "sim_seconds", "wall_seconds", "files"):
         assert key in report
