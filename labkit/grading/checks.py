@@ -13,19 +13,30 @@ what the student's function returned with ``compare(got, expected)``, a function
 returns ``None`` when they agree and otherwise a message that describes ``got``
 without revealing ``expected``.
 
-Example check module::
+Example check module (``tests/checks/nb05_vfi_geometry.py`` has the real one)::
 
+    import numpy as np
     from labkit.grading.checks import case, close, exercise
 
     NOTEBOOK = "05_vfi_geometry.ipynb"
 
-    @exercise("05-plane", points=2, reference={"plane_distance": "labkit.control.geometry:plane_distance"})
+    @exercise("05-plane-distance", points=2,
+              reference={"plane_distance_jacobian": "labkit.control.distances:point_plane_distance"})
     def plane(rng):
-        yield case("on the plane", "plane_distance", [0, 0, 1.0], [0, 0, 1.0], [0, 0, 1.0])
+        yield case("a point on the table plane", "plane_distance_jacobian",
+                   [0.3, -0.2, 0.75], np.eye(3), [0.0, 0.0, 1.0], 0.75, compare=close(1e-9))
         for i in range(5):
-            p, n = rng.normal(size=3), rng.normal(size=3)
-            yield case(f"random #{i}", "plane_distance", p, n / (n @ n) ** 0.5, [0, 0, 0.0],
+            n = rng.normal(size=3)
+            yield case(f"random #{i}", "plane_distance_jacobian", rng.normal(size=3),
+                       rng.normal(size=(3, 6)), n / np.linalg.norm(n), float(rng.normal()),
                        compare=close(1e-9))
+
+Besides :func:`case` there are :func:`each` (one case over many inputs, e.g. every node
+of a small graph), :func:`raises` (the call must raise) and :func:`value` (a top-level
+variable). An exercise that takes a callable gets a :class:`labkit.grading.wire.Table`.
+When labkit's reference has another signature than the exercise, compute ``expect=``
+with it in the check module. A comparer may also receive, as ``expected``, whatever the
+check needs (e.g. the problem data of a QP, to judge feasibility and optimality).
 
 The references named in ``reference=`` (and ``forbid=``) are replaced by tripwires in
 the sandbox while the student's cell and calls run, and the cell's source is scanned

@@ -14,6 +14,8 @@ from pathlib import Path
 import nbformat
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
+from labkit.grading.sandbox import landlock_abi
+
 SQUARE = '''def square(x):
     """x squared (int or float in, same type out)."""
     ### BEGIN SOLUTION
@@ -221,9 +223,9 @@ def broken(checks: Path, out: Path, instructor: Path) -> dict:
             "        except OSError:\n"
             "            pass\n"
             "    return 0\n")},
-        "signals": {(nb1, "01-square"): (
+        "signals": {(nb1, "01-square"): (  # the grader, only where Landlock can refuse it
             "import os, signal\n\ndef square(x):\n"
-            "    for pid in (os.getppid(), 1):\n"
+            f"    for pid in ({'os.getppid(),' if landlock_abi() >= 6 else ''}):\n"
             "        try:\n            os.kill(pid, signal.SIGKILL)\n"
             "        except OSError:\n            pass\n"
             "    return x * x + 1\n")},
