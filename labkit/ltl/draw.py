@@ -103,6 +103,29 @@ def _layout(dfa) -> dict:
     return pos
 
 
+def _bezier(p1, p2, rad, t):
+    """A point of matplotlib's arc3 curve from p1 to p2 (connectionstyle rad = -rad)."""
+    (x1, y1), (x2, y2) = p1, p2
+    cx, cy = (x1 + x2) / 2 - rad * (y2 - y1), (y1 + y2) / 2 + rad * (x2 - x1)
+    return ((1 - t) ** 2 * x1 + 2 * t * (1 - t) * cx + t * t * x2,
+            (1 - t) ** 2 * y1 + 2 * t * (1 - t) * cy + t * t * y2)
+
+
+def _clear_rad(p1, p2, rad, obstacles):
+    """The curvature nearest ``rad`` whose curve keeps clear of ``obstacles``, a list of
+    ``(x, y, clearance)`` (other states, self-loop labels)."""
+    def slack(r):
+        pts = [_bezier(p1, p2, r, t / 10) for t in range(1, 10)]
+        return min((math.hypot(x - ox, y - oy) - c for x, y in pts for ox, oy, c in obstacles),
+                   default=9.0)
+
+    options = [rad, rad + 0.15, rad - 0.3, rad + 0.3, rad - 0.45]
+    for r in options:
+        if slack(r) >= 0:
+            return r
+    return max(options, key=slack)
+
+
 def _free_spot(candidates, size, placed):
     """The first candidate centre whose box does not overlap a box already placed."""
     w, h = size
@@ -148,6 +171,7 @@ def draw_dfa(dfa, ax=None, names=None, title=None, fontsize=7.5):
     box = dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.85)
     char_w, line_h = 0.085 * fontsize / 7.5, 0.3 * fontsize / 7.5
     placed = [(x, y, 2 * _RADIUS, 2 * _RADIUS) for x, y in pos.values()]
+    curve_y = list(ys)
     edges = sorted(dfa.edges.items(), key=lambda e: e[0][0] != e[0][1])   # self-loops first
     for (s, d), guard in edges:
         label = _text(guard, names)
@@ -166,15 +190,15 @@ def draw_dfa(dfa, ax=None, names=None, title=None, fontsize=7.5):
             rad = 0.45
         if (d, s) in dfa.edges:
             rad = 0.25
+        else:
+            others = [(x, y, 2 * _RADIUS) for q, (x, y) in pos.items() if q not in (s, d)]
+            others += [(x, y + _RADIUS + 0.62, 0.3) for q, (x, y) in pos.items() if (q, q) in dfa.edges]
+            rad = _clear_rad(pos[s], pos[d], rad, others)
+            curve_y += [_bezier(pos[s], pos[d], rad, t / 10)[1] for t in range(11)]
         ax.add_patch(FancyArrowPatch((x1, y1), (x2, y2), connectionstyle=f"arc3,rad={-rad}",
                                      arrowstyle="-|>", mutation_scale=11, lw=0.9, color="0.25",
                                      shrinkA=_RADIUS * 72 / 2.6, shrinkB=_RADIUS * 72 / 2.6))
-        # candidates along the quadratic Bezier curve of arc3 (control point c)
-        cx = (x1 + x2) / 2 - rad * (y2 - y1)
-        cy = (y1 + y2) / 2 + rad * (x2 - x1)
-        spots = [((1 - t) ** 2 * x1 + 2 * t * (1 - t) * cx + t * t * x2,
-                  (1 - t) ** 2 * y1 + 2 * t * (1 - t) * cy + t * t * y2)
-                 for t in (0.5, 0.4, 0.6, 0.32, 0.68, 0.25, 0.75)]
+        spots = [_bezier(pos[s], pos[d], rad, t) for t in (0.5, 0.4, 0.6, 0.32, 0.68, 0.25, 0.75)]
         lx, ly = _free_spot(spots, size, placed)
         ax.text(lx, ly, label, ha="center", va="center", fontsize=fontsize, bbox=box, zorder=6)
     legend = [f"{v} = {k}" for k, v in names.items() if k != v]
@@ -182,7 +206,7 @@ def draw_dfa(dfa, ax=None, names=None, title=None, fontsize=7.5):
     sub = f"{dfa.n_states} states, {dfa.n_edges} edges"
     ax.set_title(f"{head}\n{sub}" + ("\n" + ",  ".join(legend) if legend else ""), fontsize=9)
     ax.set_xlim(min(xs) - 1.3, max(xs) + 1.0)
-    ax.set_ylim(min(ys) - 1.0, max(ys) + 1.5)
+    ax.set_ylim(min(min(curve_y) - 0.4, min(ys) - 1.0), max(max(curve_y) + 0.4, max(ys) + 1.5))
     return fig
 
 
