@@ -151,3 +151,21 @@ def test_sorting_tasks_all_methods_agree(n, k):
     assert results[0].cost == 6 * (n + 1) - 1                   # n + 1 transfers, no final MOVE
     for r in results:
         check_plan(scene, r)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes_and_tasks(), st.sampled_from(["unit", "metric"]))
+def test_heuristics_admissible_on_random_scenes_and_tasks(case, cost):
+    import networkx as nx
+
+    scene, formula = case
+    dfa = to_dfa(scene.resolve_task(formula), exclusive=scene.exclusive_groups())
+    product = Product(scene, dfa, cost, prune_sinks=False)
+    P = explicit_product(product)
+    acc = [p for p in P if product.is_accepting(p)]
+    togo = nx.multi_source_dijkstra_path_length(P.reverse(copy=False), acc, weight="cost") if acc else {}
+    for kind in ("distance", "dfa"):
+        h = product.heuristic(kind)
+        assert all(h(p) <= togo.get(p, float("inf")) + 1e-9 for p in P), (formula, kind)
+    weak, strong = product.heuristic("distance"), product.heuristic("dfa")
+    assert all(strong(p) >= weak(p) for p in P)               # the relaxation dominates d(z)
