@@ -237,6 +237,7 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
                   heuristic=heuristic if method == "onthefly" else "none",
                   labels=MappingProxyType(scene.label_map), dfa_states=dfa.n_states, dfa_edges=dfa.n_edges)
     p0 = product.initial()
+    proof = None                      # why on-the-fly search need not start, if it need not
 
     if method == "explicit":
         try:
@@ -249,24 +250,26 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
         n_prod, expanded = P.number_of_nodes(), P.number_of_nodes()
         reachable = tuple(sorted({z for _, z in P}))
     else:
+        h = product.heuristic(heuristic) if heuristic != "none" else None
         if product.is_dead(p0):
+            proof = f"the DFA state after v0's letter, {p0[1]}, is a rejecting sink"
+        elif h is not None and h(p0) == float("inf"):
+            proof = f"the {heuristic} heuristic is infinite at p0 (no accepting state lies beyond it)"
+        if proof:
             path, n_abs, n_prod, expanded, reachable = None, 1, 1, 0, (p0[1],)
         else:
-            h = product.heuristic(heuristic) if heuristic != "none" else None
-            if h is not None and h(p0) == float("inf"):
-                path, n_abs, n_prod, expanded, reachable = None, 1, 1, 0, (p0[1],)
-            else:
-                found = best_first(p0, product.successors, product.is_accepting, h, max_nodes=max_nodes)
-                path = found.path
-                n_abs = len({v for v, _ in found.reached})
-                n_prod, expanded = found.generated, found.expanded
-                reachable = tuple(sorted({z for _, z in found.reached}))
+            found = best_first(p0, product.successors, product.is_accepting, h, max_nodes=max_nodes)
+            path = found.path
+            n_abs = len({v for v, _ in found.reached})
+            n_prod, expanded = found.generated, found.expanded
+            reachable = tuple(sorted({z for _, z in found.reached}))
     seconds = time.perf_counter() - t0
 
     if path is None:
-        budget = max_nodes is not None and n_prod > max_nodes
-        if budget:
+        if max_nodes is not None and n_prod > max_nodes:
             reason = f"gave up after {n_prod} product nodes (node budget {max_nodes})"
+        elif proof:
+            reason = f"no accepting DFA state is reachable: {proof}; accepting: {sorted(dfa.accepting)}"
         else:
             reason = (f"no accepting DFA state is reachable: searched all {n_prod} reachable product "
                       f"nodes ({expanded} expanded); DFA states reached: {list(reachable)}, "
