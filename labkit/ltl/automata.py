@@ -378,7 +378,9 @@ class DFA:
             for mask, value, dst in _paths(self.nodes, root):
                 cubes.setdefault(dst, []).append((mask, value))
             for dst in sorted(cubes):
-                out[(src, dst)] = _guard(cubes[dst], lits, self._group_masks)
+                guard = _guard(cubes[dst], lits, self._group_masks)
+                out[(src, dst)] = guard if guard is not None else \
+                    _diagram_guard(self.nodes, root, dst, lits, {})
         return out
 
     def is_sink(self, state: int) -> bool:
@@ -467,8 +469,8 @@ def _guard(cubes, lits, group_masks) -> Formula:
     k = len(vars_)
     if k == 0:
         return TRUE
-    if k > 12:         # too wide for minterms: keep the cubes as they are
-        return _sop([(m, v) for m, v in cubes], lits)
+    if k > 12:         # too wide for minterms: read it off the diagram instead
+        return None
     local = {v: j for j, v in enumerate(vars_)}
 
     def to_local(x):
@@ -496,6 +498,26 @@ def _guard(cubes, lits, group_masks) -> Formula:
         terms.append((sum(1 << vars_[j] for j in range(k) if care >> j & 1),
                       sum(1 << vars_[j] for j in range(k) if value >> j & 1)))
     return _sop(terms, lits)
+
+
+def _diagram_guard(nodes, n, dst, lits, memo) -> Formula:
+    """The letters from diagram node ``n`` to state ``dst`` as a factored formula
+    (``v & hi | !v & lo``, simplified), the way Spot prints a BDD."""
+    if n < 0:
+        return TRUE if ~n == dst else FALSE
+    r = memo.get(n)
+    if r is None:
+        var, lo, hi = nodes[n]
+        g0, g1 = _diagram_guard(nodes, lo, dst, lits, memo), _diagram_guard(nodes, hi, dst, lits, memo)
+        neg_v, v = lits[var]
+        if g0 == TRUE:
+            r = disj(neg_v, g1)
+        elif g1 == TRUE:
+            r = disj(v, g0)
+        else:
+            r = disj(conj(v, g1), conj(neg_v, g0))
+        memo[n] = r
+    return r
 
 
 def _primes(minterms, k):

@@ -256,3 +256,16 @@ def test_from_edges_checks_its_input():
         from_edges(["a"], 1, 0, [0], [(0, "F a", 0)])
     d = from_edges(["a"], 2, 0, [1], [(0, "a", 1), (1, "true", 1)], complete=True)
     assert d.n_states == 3 and d.is_sink(2)
+
+
+def test_wide_guards_are_read_off_the_diagram():
+    # 14 propositions in one state's transitions: beyond exact minimisation (> 12)
+    f = "F(" + " & ".join(f"a{i}" for i in range(7)) + ") & F(" + " | ".join(f"b{i}" for i in range(7)) + ")"
+    dfa = to_dfa(f)
+    rng = random.Random(1)
+    for (src, dst), guard in dfa.edges.items():
+        for _ in range(200):
+            a = frozenset(x for x in dfa.ap if rng.random() < 0.6)
+            assert holds(guard, [a]) == (dfa.step(src, a) == dst)
+    wide = to_dfa("F(" + " & ".join(f"a{i}" for i in range(20)) + ")")
+    assert str(wide.edges[(0, 0)]).count("|") == 19       # !a0 | ... | !a19, not 20 cubes
