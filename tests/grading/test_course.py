@@ -58,6 +58,11 @@ def test_every_exercise_of_the_course_has_hidden_checks_and_no_check_is_stale():
     for notebook, exercises in checks.items():
         stale = sorted(set(exercises) - set(course.get(notebook, {})))
         assert not stale, f"tests/checks declares exercises that {notebook} does not have: {stale}"
+    for nc in checks_api.load(CHECKS):  # every graded name is one the cell's metadata lists
+        for prep in nc.exercises:
+            names = set(course[nc.notebook][prep.exercise.id].get("names", []))
+            targets = {c.target for c in prep.cases}
+            assert targets <= names, f"{prep.exercise.id}: checks grade {sorted(targets - names)}, not in names"
 
 
 def _bound_names(tree) -> set:
@@ -79,7 +84,8 @@ def _bound_names(tree) -> set:
 @pytest.mark.parametrize("notebook", sorted(course_exercises()) or ["(no notebook has exercises yet)"])
 def test_exercise_cells_follow_the_conventions(notebook):
     """Self-contained exercise cells; later cells never use the student's names; the
-    released notebook is valid Python everywhere."""
+    released notebook is valid Python everywhere and, up to the first exercise, the
+    instructor's (which tests/test_notebooks.py runs), so it runs up to there."""
     path = NOTEBOOKS / notebook
     assert path.is_file(), "the course has no notebook with exercise cells yet"
     nb = json.loads(path.read_text())
@@ -108,6 +114,8 @@ def test_exercise_cells_follow_the_conventions(notebook):
                                     f"cells should use labkit's reference)")
             names -= _bound_names(t)  # rebound (e.g. imported from labkit) from here on
     released = release_notebook(nb, notebook)
+    first = next(i for i, c in enumerate(nb["cells"]) if exercise_of(c))
+    assert released["cells"][:first] == nb["cells"][:first], "the release changed cells before the first exercise"
     for i, cell in enumerate(released["cells"]):
         if cell.get("cell_type") == "code":
             try:
@@ -117,14 +125,61 @@ def test_exercise_cells_follow_the_conventions(notebook):
     assert not problems, f"{notebook}: " + "; ".join(problems)
 
 
+MUTANT = """
+
+
+def _labkit_mutant(r):
+    # a wrong answer of the same kind: every hidden comparison of values must notice it
+    import numpy as _np
+    if isinstance(r, bool):
+        return not r
+    if isinstance(r, (int, float)):
+        return r + 1
+    if isinstance(r, _np.ndarray):
+        return r + 1.0 if r.size else _np.ones(1)
+    if isinstance(r, str):
+        return r + " & false"
+    if isinstance(r, (set, frozenset)):
+        return type(r)(set(r) | {("mutant", 1)})
+    if isinstance(r, dict) and "accepting" in r:
+        return {**r, "accepting": [s for s in range(r["states"]) if s not in r["accepting"]]}
+    if isinstance(r, list):
+        return r[:-1] if r else [None]
+    if isinstance(r, tuple):
+        return tuple(_labkit_mutant(x) for x in r)
+    if r is None:
+        return 0
+    from labkit.ltl import Formula, Not
+    return Not(r) if isinstance(r, Formula) else r
+
+
+for _name in NAMES_PLACEHOLDER:
+    _orig = globals()[_name]
+    globals()[_name] = ((lambda f: lambda *a, **k: _labkit_mutant(f(*a, **k)))(_orig)
+                        if callable(_orig) else _labkit_mutant(_orig))
+"""
+
+
+def mutant_notebook(nb: dict) -> dict:
+    """The notebook with every exercise's answers replaced by wrong ones of the same kind."""
+    out = json.loads(json.dumps(nb))
+    for cell in out["cells"]:
+        meta = exercise_of(cell)
+        if meta is not None:
+            cell["source"] = cell_source(cell) + MUTANT.replace("NAMES_PLACEHOLDER", repr(list(meta.get("names", []))))
+    return out
+
+
 @pytest.fixture(scope="module")
 def course_graded(tmp_path_factory):
     course = course_exercises()
     root = tmp_path_factory.mktemp("course")
     subs, out = root / "submissions", root / "out"
     (subs / "reference").mkdir(parents=True)
+    (subs / "mutant").mkdir(parents=True)
     for name in course:
         shutil.copy(NOTEBOOKS / name, subs / "reference" / name)
+        (subs / "mutant" / name).write_text(json.dumps(mutant_notebook(json.loads((NOTEBOOKS / name).read_text()))))
     release(subs / "reference", subs / "released") if course else (subs / "released").mkdir()
     summary = grade(subs, out, jobs=2, progress=False, checks=CHECKS) if course else None
     return course, out, summary
@@ -142,3 +197,17 @@ def test_reference_notebooks_score_full_marks_and_released_ones_zero(course_grad
         meta = next(ex for exercises in course.values() for k, ex in exercises.items() if k == ex_id)
         assert float(rows["reference"][ex_id]) == float(meta["points"]), f"{ex_id}:\n{feedback}"
         assert float(rows["released"][ex_id]) == 0.0, ex_id
+
+
+def test_every_exercise_loses_points_for_wrong_answers(course_graded):
+    """The hidden checks can fail: answers of the right kind but wrong value lose points."""
+    course, out, summary = course_graded
+    assert course, "the course has no notebook with exercises yet"
+    import csv
+
+    rows = {r["student"]: r for r in csv.DictReader((out / "grades.csv").open())}
+    feedback = (out / "feedback" / "mutant.md").read_text()
+    for exercises in course.values():
+        for ex_id, meta in exercises.items():
+            assert float(rows["mutant"][ex_id]) < float(meta["points"]), f"{ex_id} is blind to wrong answers"
+    assert "uses labkit's reference" not in feedback and "raised an error" not in feedback
