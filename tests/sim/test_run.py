@@ -150,3 +150,30 @@ def test_displacing_the_held_object_fails_the_run_with_a_clear_message():
     report = execute_task(None, "E meat@heat", displace="meat:0.02,0@1300", progress=False).report
     assert not report["success"] and not report["completed"]
     assert "it is in the gripper at control step 1300" in report["error"]
+
+
+def test_goal_cylinders_come_from_the_simulator_not_the_plan(scene):
+    from labkit.control import Controller
+    from labkit.sim.executor import _Run, Phase
+    from labkit.sim.world import home_configuration
+
+    world = build_world(scene)
+    try:
+        world.move_object("pen", 0.03, -0.02)
+        world.step()
+        run = _Run(world, Params(), Controller(jaco(base=base_pose(scene))), 0, (320, 240), None)
+        run.q = home_configuration(scene)
+        goal = run.goal(Phase("reach", "travel"), "heat", run.object_poses(), None, set())
+        axes = {c.name: c.axis.point[:2] for c in goal.cylinders}
+        pen = np.array(scene.location("pen").centre[:2]) + (0.03, -0.02)
+        assert set(axes) == set(scene.object_names) and np.allclose(axes["pen"], pen, atol=1e-3)
+        assert goal.region.name == "heat" and goal.height == pytest.approx(scene.table.top + 0.20)
+    finally:
+        world.close()
+
+
+def test_another_arrangement_and_task_run_too(scene):
+    moved = scene.with_arrangement({"meat": "cool", "salad": "prep", "book": "pen", "pen": "pers-2"})
+    report = execute_task(moved, "E(pen@heat & book@book)", progress=False).report
+    assert report["success"], report["error"]
+    assert report["final_arrangement"]["pen"] == "heat" and report["final_arrangement"]["book"] == "book"
