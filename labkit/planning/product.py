@@ -130,6 +130,8 @@ class Product:
             edges = lambda p: d[p[1]]  # noqa: E731
         elif kind == "dfa":
             edges = relaxed_distances(self)
+            if edges is None:                                  # relaxation too large: fall back
+                return self.heuristic("distance")
         else:
             raise LabkitError(f"unknown heuristic {kind!r} (dfa, distance)")
         if self.cost == "unit":
@@ -161,7 +163,11 @@ def _gap(v, occupied: bool) -> int:
     return 2 if occupied else 0                                        # HOLD
 
 
-def relaxed_distances(product: Product):
+RELAXED_LIMIT = 300_000
+"""Largest relaxed product :func:`relaxed_distances` builds; beyond it A* uses d(z)."""
+
+
+def relaxed_distances(product: Product, max_states: int = RELAXED_LIMIT):
     """The ``"dfa"`` heuristic: edges to acceptance in a relaxation of P, as ``p -> int``.
 
     The relaxed state keeps what the DFA can see plus what limits how fast its letter
@@ -182,6 +188,10 @@ def relaxed_distances(product: Product):
     labels, unmentioned objects and the ``one object per location`` capacity are
     dropped), so the relaxed distance, found once by a backward breadth-first search
     from the accepting states, is an admissible heuristic for unit cost.
+
+    Returns ``None`` when the relaxation would have more than ``max_states`` states
+    (many mentioned objects and a large DFA); :meth:`Product.heuristic` then falls back
+    to the plain DFA distance.
     """
     dfa, scene = product.dfa, product.scene
     mentioned: dict = {}
@@ -190,6 +200,10 @@ def relaxed_distances(product: Product):
         mentioned.setdefault(obj, []).append((lab, ap))
     objs = tuple(sorted(mentioned))
     options = [tuple([None] + [lab for lab, _ in mentioned[o]]) for o in objs]
+    patterns = math.prod(len(o) for o in options)
+    size = 3 * dfa.n_states * (patterns + sum(patterns // len(o) for o in options))
+    if size > max_states:
+        return None
     apname = {(i, lab): ap for i, o in enumerate(objs) for lab, ap in mentioned[o]}
     letters: dict = {}
 

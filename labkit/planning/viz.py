@@ -209,7 +209,7 @@ def table1_figure(rows=None):
     """Table 1 reproduced: planning time and product nodes, paper vs explicit vs on the fly."""
     from labkit.planning.experiments import table1
 
-    rows = rows or (table1(reps=3, reps_explicit=1) if fast_mode() else table1(reps=20, reps_explicit=5))
+    rows = rows or (table1(reps=3, reps_explicit=1) if fast_mode() else table1(reps=10, reps_explicit=3))
     names = ["paper (C++)", "explicit", "dijkstra", "astar_distance", "astar_dfa"]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
     width = 0.16

@@ -169,3 +169,17 @@ def test_heuristics_admissible_on_random_scenes_and_tasks(case, cost):
         assert all(h(p) <= togo.get(p, float("inf")) + 1e-9 for p in P), (formula, kind)
     weak, strong = product.heuristic("distance"), product.heuristic("dfa")
     assert all(strong(p) >= weak(p) for p in P)               # the relaxation dominates d(z)
+
+
+def test_relaxation_too_large_falls_back_to_dfa_distance():
+    from labkit.planning.product import relaxed_distances
+
+    scene = make_scene(8, 9)
+    task = " & ".join(f"E o{i}@l{i + 1}" for i in range(8))       # 256 DFA states
+    dfa = to_dfa(scene.resolve_task(task), exclusive=scene.exclusive_groups())
+    product = Product(scene, dfa)
+    assert relaxed_distances(product) is None
+    p0 = product.initial()
+    assert product.heuristic("dfa")(p0) == product.heuristic("distance")(p0) == 1   # one letter can do it
+    small = Product(make_scene(2, 3), to_dfa(make_scene(2, 3).resolve_task("E o0@l2")))
+    assert relaxed_distances(small, max_states=10) is None and relaxed_distances(small) is not None
