@@ -49,11 +49,12 @@ from functools import cached_property
 
 from labkit.errors import AutomatonError
 from labkit.ltl.cosafe import check_cosafe, nnf
+from labkit.ltl.guards import diagram_guard, minimal_guard
 from labkit.ltl.progression import normal_form as _normal
 from labkit.ltl.semantics import as_letter
 from labkit.ltl.syntax import (
-    FALSE, TRUE, And, Const, Finally, Formula, Next, Not, Or, Prop, StrongRelease, Until,
-    conj, disj, neg, parse, to_spot,
+    FALSE, TRUE, And, Const, Equiv, Finally, Formula, Implies, Next, Not, Or, Prop,
+    StrongRelease, Until, Xor, conj, disj, neg, parse,
 )
 
 __all__ = ["DFA", "to_dfa", "minimize", "from_edges", "MAX_STATES"]
@@ -276,6 +277,11 @@ class DFA:
         Groups of names of which at most one is true in a letter (empty: all letters).
     formula : Formula or None
         The formula the automaton was built from, if any.
+    nodes, roots : tuple
+        The transition function as decision diagrams: ``roots[s]`` is state s's diagram,
+        ``nodes[i] = (var, lo, hi)`` tests ``ap[var]``; a negative ``n`` is the leaf of
+        state ``~n``. Build a DFA with :func:`to_dfa`, :func:`from_edges` or
+        :func:`labkit.ltl.from_hoa` rather than by hand.
     """
 
     ap: tuple
@@ -378,9 +384,9 @@ class DFA:
             for mask, value, dst in _paths(self.nodes, root):
                 cubes.setdefault(dst, []).append((mask, value))
             for dst in sorted(cubes):
-                guard = _guard(cubes[dst], lits, self._group_masks)
+                guard = minimal_guard(cubes[dst], lits, self._group_masks)
                 out[(src, dst)] = guard if guard is not None else \
-                    _diagram_guard(self.nodes, root, dst, lits, {})
+                    diagram_guard(self.nodes, root, dst, lits)
         return out
 
     def is_sink(self, state: int) -> bool:
@@ -456,130 +462,6 @@ class DFA:
         for (s, d), guard in self.edges.items():
             lines.append(f"  {s} -> {d}  [{guard}]")
         return "\n".join(lines)
-
-
-# --------------------------------------------------------------------------- guards
-def _guard(cubes, lits, group_masks) -> Formula:
-    """The smallest sum of products we find for the union of disjoint ``cubes``;
-    ``lits[i]`` is ``(!p_i, p_i)``."""
-    support = 0
-    for mask, _ in cubes:
-        support |= mask
-    vars_ = [i for i in range(len(lits)) if support >> i & 1]
-    k = len(vars_)
-    if k == 0:
-        return TRUE
-    if k > 12:         # too wide for minterms: read it off the diagram instead
-        return None
-    local = {v: j for j, v in enumerate(vars_)}
-
-    def to_local(x):
-        return sum(1 << local[v] for v in vars_ if x >> v & 1)
-
-    on = set()
-    for mask, value in cubes:
-        free = [j for j, v in enumerate(vars_) if not mask >> v & 1]
-        base = to_local(value)
-        for sub in range(1 << len(free)):
-            on.add(base | sum(1 << free[b] for b in range(len(free)) if sub >> b & 1))
-    groups = [to_local(g) for g in group_masks if bin(g & support).count("1") > 1]
-    if not groups and len(cubes) == 1:
-        return _cube(*cubes[0], lits)
-    dc = {m for m in range(1 << k) if any((m & g) & ((m & g) - 1) for g in groups)} - on
-    full = (1 << k) - 1
-    if len(on) + len(dc) == 1 << k:
-        return TRUE
-    primes = _primes(on | dc, k)
-    chosen = _cover(primes, on)
-    # back to global (mask, value): prime (value, dcmask) over local bits
-    terms = []
-    for value, dcm in chosen:
-        care = full & ~dcm
-        terms.append((sum(1 << vars_[j] for j in range(k) if care >> j & 1),
-                      sum(1 << vars_[j] for j in range(k) if value >> j & 1)))
-    return _sop(terms, lits)
-
-
-def _diagram_guard(nodes, n, dst, lits, memo) -> Formula:
-    """The letters from diagram node ``n`` to state ``dst`` as a factored formula
-    (``v & hi | !v & lo``, simplified), the way Spot prints a BDD."""
-    if n < 0:
-        return TRUE if ~n == dst else FALSE
-    r = memo.get(n)
-    if r is None:
-        var, lo, hi = nodes[n]
-        g0, g1 = _diagram_guard(nodes, lo, dst, lits, memo), _diagram_guard(nodes, hi, dst, lits, memo)
-        neg_v, v = lits[var]
-        if g0 == TRUE:
-            r = disj(neg_v, g1)
-        elif g1 == TRUE:
-            r = disj(v, g0)
-        else:
-            r = disj(conj(v, g1), conj(neg_v, g0))
-        memo[n] = r
-    return r
-
-
-def _primes(minterms, k):
-    """Prime implicants ``(value, dcmask)`` of a set of minterms (Quine–McCluskey)."""
-    current = {(m, 0) for m in minterms}
-    primes = set()
-    while current:
-        merged, used = set(), set()
-        for value, dcm in current:
-            for b in range(k):
-                bit = 1 << b
-                if dcm & bit or value & bit:
-                    continue
-                other = (value | bit, dcm)
-                if other in current:
-                    merged.add((value, dcm | bit))
-                    used.add((value, dcm))
-                    used.add(other)
-        primes |= current - used
-        current = merged
-    return primes
-
-
-def _covers(prime, m):
-    value, dcm = prime
-    return (m & ~dcm) == value
-
-
-def _cover(primes, on):
-    """Essential primes first, then greedily the prime covering most, fewest literals."""
-    primes = sorted(primes, key=lambda p: (-bin(p[1]).count("1"), p))
-    left, chosen = set(on), []
-    for m in sorted(on):
-        hit = [p for p in primes if _covers(p, m)]
-        if len(hit) == 1 and hit[0] not in chosen:
-            chosen.append(hit[0])
-    for p in chosen:
-        left -= {m for m in left if _covers(p, m)}
-    while left:
-        best = max(primes, key=lambda p: (sum(_covers(p, m) for m in left), bin(p[1]).count("1")))
-        chosen.append(best)
-        left -= {m for m in left if _covers(best, m)}
-    return chosen
-
-
-def _cube(mask, value, lits) -> Formula:
-    """One cube as a conjunction, in :func:`conj`'s order (propositions, then negations)."""
-    pos = [lits[i][1] for i in range(len(lits)) if mask >> i & 1 and value >> i & 1]
-    neg_ = [lits[i][0] for i in range(len(lits)) if mask >> i & 1 and not value >> i & 1]
-    items = tuple(pos + neg_)
-    return items[0] if len(items) == 1 else And(items) if items else TRUE
-
-
-def _sop(terms, lits) -> Formula:
-    """``|`` of ``&``-terms given as (mask, value) cubes, common literals factored out."""
-    if len(terms) == 1:
-        return _cube(*terms[0], lits)
-    sets = [frozenset(lits[i][value >> i & 1] for i in range(len(lits)) if mask >> i & 1)
-            for mask, value in terms]
-    common = frozenset.intersection(*sets)
-    rest = disj(*(conj(*(t - common)) for t in sets))
-    return conj(*common, rest)
 
 
 # --------------------------------------------------------------------------- construction
@@ -794,8 +676,7 @@ def from_edges(ap, n_states: int, initial: int, accepting, edges, exclusive=None
             if not (isinstance(s, int) and 0 <= s < n_states):
                 raise AutomatonError(f"edge {src} -> {dst}: state {s} is not among the {n_states} states")
         for sub in guard.subformulas():
-            if not isinstance(sub, (Const, Prop, Not, And, Or)) and type(sub).__name__ not in (
-                    "Implies", "Equiv", "Xor"):
+            if not isinstance(sub, (Const, Prop, Not, And, Or, Implies, Equiv, Xor)):
                 raise AutomatonError(f"edge {src} -> {dst}: guard {guard} is not Boolean ({sub})")
         unknown = guard.aps - set(ap)
         if unknown:

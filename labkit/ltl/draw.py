@@ -18,7 +18,7 @@ from matplotlib.patches import Circle, FancyArrowPatch  # noqa: E402
 
 from labkit import fast_mode  # noqa: E402
 from labkit.ltl.automata import to_dfa  # noqa: E402
-from labkit.ltl.syntax import And, Const, Not, Or, Prop, parse  # noqa: E402
+from labkit.ltl.syntax import And, Const, Not, Prop, parse  # noqa: E402
 
 __all__ = ["draw_dfa", "short_names", "coverage_curve", "FIGURES",
            "PHI1", "PHI2", "FIG3", "OBJECTS"]
