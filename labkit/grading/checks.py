@@ -212,13 +212,15 @@ def _word(word) -> str:
     return "[" + ", ".join("{" + ", ".join(sorted(letter)) + "}" for letter in word) + "]"
 
 
-def same_formula(aps=None, max_len: int = 4, cosafe: bool = False, max_words: int = 200_000) -> Callable:
+def same_formula(aps=None, max_len: int = 4, cosafe: bool = False, nonempty: bool = False,
+                 max_words: int = 200_000) -> Callable:
     """A comparer of LTL formulas (a ``Formula`` or its text) by meaning: they must agree
     on every finite word over ``aps`` (default: both formulas' propositions) up to
     ``max_len`` letters (fewer if that would be more than ``max_words`` words, so that a
     formula with many propositions cannot stall the grader); the feedback names the
     first word where they disagree. With ``cosafe=True`` the formula must also be in the
-    syntactic co-safe fragment.
+    syntactic co-safe fragment; with ``nonempty=True`` the empty word is not compared
+    (e.g. for a progressed formula, whose contract speaks of nonempty words only).
 
     >>> same_formula()("F(a & F b)", "F(a & X F b)")
     'returned F(a & F b), which disagrees with the specification on the word [{a, b}]'
@@ -227,8 +229,8 @@ def same_formula(aps=None, max_len: int = 4, cosafe: bool = False, max_words: in
     """
     def compare(got, expected):
         from labkit.errors import LTLSyntaxError
-        from labkit.ltl import Formula, parse
-        from labkit.ltl.samples import difference
+        from labkit.ltl import Formula, holds, parse
+        from labkit.ltl.samples import all_words
 
         if isinstance(got, str):
             try:
@@ -247,9 +249,10 @@ def same_formula(aps=None, max_len: int = 4, cosafe: bool = False, max_words: in
         length = max_len
         while length > 1 and sum((2 ** len(names)) ** k for k in range(length + 1)) > max_words:
             length -= 1
-        word = difference(got, expected, aps=names, max_len=length)
-        return None if word is None else \
-            f"returned {got}, which disagrees with the specification on the word {_word(word)}"
+        for word in all_words(names, length):
+            if (word or not nonempty) and holds(got, word) != holds(expected, word):
+                return f"returned {got}, which disagrees with the specification on the word {_word(word)}"
+        return None
     compare.__name__ = f"same_formula(max_len={max_len})"
     return compare
 

@@ -5,9 +5,9 @@ search), and minimisation (the minimal state count of :func:`labkit.ltl.minimize
 same language, breadth-first numbering)."""
 from collections import deque
 
-from labkit.grading.checks import case, describe, each, exercise
-from labkit.ltl import (FALSE, TRUE, And, Finally, Formula, Next, Not, Or, Prop, Until, all_letters, all_words,
-                        from_edges, holds, minimize, parse, progress, to_dfa)
+from labkit.grading.checks import case, describe, each, exercise, same_formula
+from labkit.ltl import (FALSE, TRUE, And, Finally, Next, Not, Or, Prop, Until, all_letters, from_edges, holds,
+                        minimize, parse, progress, to_dfa)
 
 NOTEBOOK = "02_dfa_construction.ipynb"
 PAPER = ["E(pmh & psp & X E pmp)", "E p0 & E p1 & E p2", "a U b", "X true", "X X a", "F a & !b U c"]
@@ -38,27 +38,10 @@ def cosafe_formula(rng, aps, size):
 
 
 # --------------------------------------------------------------------------- progression
-def same_on_nonempty_words(got, expected):
-    """``got`` and ``expected`` agree on every nonempty word of up to 3 letters."""
-    if isinstance(got, str):
-        try:
-            got = parse(got)
-        except Exception as exc:
-            return f"returned {got!r}, which does not parse ({exc})"
-    if not isinstance(got, Formula):
-        return f"returned {describe(got)}, which is not a Formula"
-    names = sorted(got.aps | expected.aps)
-    length = 3 if len(names) <= 3 else 2
-    for word in all_words(names, length):
-        if word and holds(got, word) != holds(expected, word):
-            return f"returned {got}, which disagrees with the right answer on the word {_word(word)}"
-    return None
-
-
 @exercise("02-progression", points=3, reference={"progress_one": "labkit.ltl.progression:progress"},
           forbid=["labkit.ltl.progression:progress_word", "labkit.ltl.progression:_prog"])
 def progression(rng):
-    f, cmp = "progress_one", same_on_nonempty_words
+    f, cmp = "progress_one", same_formula(max_len=3, nonempty=True, max_words=5000)
     yield case("X a through the empty letter", f, parse("X a"), frozenset(), compare=cmp)
     yield case("a U b through {b}", f, parse("a U b"), frozenset({"b"}), compare=cmp)
     yield case("φ1 through {pmh, psp}", f, parse("E(pmh & psp & X E pmp)"), frozenset({"pmh", "psp"}), compare=cmp)
