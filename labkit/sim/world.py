@@ -163,7 +163,9 @@ def build_world(scene, arrangement: dict | None = None, q=None, person: bool = T
     p.resetSimulation(physicsClientId=client)
     p.setGravity(0, 0, GRAVITY, physicsClientId=client)
     p.setTimeStep(TIME_STEP, physicsClientId=client)
-    p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, physicsClientId=client)
+    # 10 solver iterations (default 50) hold resting boxes and the grasp constraint (the
+    # tests check the carried object keeps its offset in the hand to 1 mm), ~30% faster
+    p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=10, physicsClientId=client)
     table = scene.table
     statics = {"table": _box(client, table.centre, table.size, table.rgba)}
     for wall in scene.walls:
