@@ -200,3 +200,22 @@ def test_cli_grade_prints_totals_and_json(graded, tmp_path, monkeypatch, capsys)
     assert summary["totals"] == [["reference", 8.0, 8.0]] and summary["max"] == 8.0
     assert main(["grade", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 2
     assert "labkit: error:" in capsys.readouterr().err
+
+
+def test_the_notebook_time_limit_stops_later_exercises(graded, tmp_path):
+    from labkit.grading import checks as checks_api
+    from labkit.grading.grade import grade_notebook
+
+    suite = {nc.notebook: nc for nc in checks_api.load(graded["course"]["checks"])}
+    nb1, sub = "01_fixture.ipynb", tmp_path / "slow"
+    sub.mkdir()
+    src = json.loads((graded["course"]["instructor"] / nb1).read_text())
+    for cell in src["cells"]:
+        if cell.get("metadata", {}).get("labkit", {}).get("exercise") == "01-square":
+            cell["source"] = "def square(x):\n    while True:\n        pass\n"
+    (sub / nb1).write_text(json.dumps(src))
+    results = grade_notebook(sub, suite[nb1], Limits(exercise_s=2.0, notebook_s=2.5))
+    by_id = {r.id: r for r in results}
+    assert by_id["01-square"].score == 0 and "timed out after 2 s" in by_id["01-square"].note
+    for later in ("01-dh", "01-answer"):
+        assert by_id[later].score == 0 and "time limit (2.5 s) was used up" in by_id[later].note
