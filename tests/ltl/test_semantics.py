@@ -94,3 +94,15 @@ def test_progression_by_hand_on_phi1():
     assert progress(phi1, set()) == phi1
     assert str(progress(phi1, {"pmh", "psp"})) == "F pmp | F(pmh & psp & X F pmp)"
     assert str(progress_word(phi1, [{"pmh", "psp"}, {"pmp"}])) == "true"
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32).map(random.Random), st.integers(0, 10))
+def test_random_cosafe_formulas_are_cosafe(rng, size):
+    assert is_cosafe(random_formula(rng, aps=("a", "b"), size=size, cosafe=True))
+
+
+def test_all_words_counts_and_order():
+    words = list(all_words(["a", "b"], 3))
+    assert len(words) == 1 + 4 + 16 + 64 and words[0] == () and len(set(words)) == len(words)
+    assert [len(w) for w in words] == sorted(len(w) for w in words)
