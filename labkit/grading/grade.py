@@ -204,13 +204,16 @@ def judge(prep, run: dict, scanned=()) -> ExerciseResult:
                 continue
             verdict = _compare_each(c, got, want) if c.each is not None else _compare(c.compare, got, want)
             results.append(CaseResult(c.name, verdict is None, verdict or ""))
+    if len(results) > 1 and len({(r.passed, r.message, r.detail) for r in results}) == 1 and not results[0].passed:
+        results = [CaseResult(f"all {len(results)} cases", False, results[0].message, results[0].detail)]
     seen = set()
     for i, r in enumerate(results):  # an error repeated case after case is quoted once
         if r.detail and r.detail in seen:
             results[i] = CaseResult(r.name, False, r.message + " (the same as above)")
         seen.add(r.detail)
     weights = sum(c.weight for c in prep.cases)
-    score = ex.points * sum(c.weight for c, r in zip(prep.cases, results) if r.passed) / weights
+    score = ex.points * sum(c.weight for c, r in zip(prep.cases, results) if r.passed) / weights \
+        if len(results) == len(prep.cases) else 0.0
     note = ""
     if used:
         names = ", ".join(s.replace(":", ".") for s in sorted(used))
