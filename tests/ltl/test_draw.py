@@ -45,3 +45,11 @@ def test_figures_are_registered_with_captions():
     fig = FIGURES["dfa_fig3_exclusive"]()
     assert "20 edges" in fig.axes[0].get_title()
     plt.close(fig)
+
+
+def test_every_figure_renders_to_png(tmp_path):
+    from labkit.figures import save
+
+    for name, make in FIGURES.items():
+        path = save(make(), tmp_path / f"{name}.png")
+        assert path.stat().st_size > 10_000, name
