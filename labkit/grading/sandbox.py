@@ -44,14 +44,10 @@ def _send(fd: int, nonce: str, message: dict) -> None:
 def _set_limits(limits: dict) -> None:
     import resource
 
-    def cap(which, value):
-        value = int(value)
-        try:
-            resource.setrlimit(which, (value, value))
-        except (ValueError, OSError):
-            soft, hard = resource.getrlimit(which)
-            if hard == resource.RLIM_INFINITY or value < hard:
-                resource.setrlimit(which, (min(value, hard if hard != resource.RLIM_INFINITY else value),) * 2)
+    def cap(which, value):  # soft = hard: the student's code cannot raise it again
+        hard = resource.getrlimit(which)[1]
+        value = int(value) if hard == resource.RLIM_INFINITY else min(int(value), hard)
+        resource.setrlimit(which, (value, value))
 
     cap(resource.RLIMIT_AS, limits["memory_mb"] * 2**20)
     cap(resource.RLIMIT_CPU, limits["cpu_s"])
