@@ -162,6 +162,10 @@ class Const(Formula):
     """``true`` or ``false``."""
     value: bool
 
+    def __post_init__(self):
+        if not isinstance(self.value, bool):
+            raise TypeError(f"Const needs True or False, not {self.value!r}")
+
     @property
     def aps(self):
         return frozenset()
@@ -181,26 +185,39 @@ class Prop(Formula):
         return frozenset((self.name,))
 
 
+class _Unary(Formula):
+    def __post_init__(self):
+        if not isinstance(self.arg, Formula):
+            raise TypeError(f"{type(self).__name__} needs a formula, not {self.arg!r}")
+
+
+class _Binary(Formula):
+    def __post_init__(self):
+        for side in (self.left, self.right):
+            if not isinstance(side, Formula):
+                raise TypeError(f"{type(self).__name__} needs formulas, not {side!r}")
+
+
 @_node(2)
-class Not(Formula):
+class Not(_Unary):
     """Negation ``!arg``."""
     arg: Formula
 
 
 @_node(3)
-class Next(Formula):
+class Next(_Unary):
     """Strong next ``X arg``: there is a next letter and ``arg`` holds from it."""
     arg: Formula
 
 
 @_node(4)
-class Finally(Formula):
+class Finally(_Unary):
     """Eventually ``F arg`` (the paper's ``E``)."""
     arg: Formula
 
 
 @_node(5)
-class Globally(Formula):
+class Globally(_Unary):
     """Always ``G arg`` (up to the end of a finite word)."""
     arg: Formula
 
@@ -226,49 +243,49 @@ class Or(_NAry):
 
 
 @_node(8)
-class Xor(Formula):
+class Xor(_Binary):
     """Exclusive or ``left xor right``."""
     left: Formula
     right: Formula
 
 
 @_node(9)
-class Implies(Formula):
+class Implies(_Binary):
     """Implication ``left -> right``."""
     left: Formula
     right: Formula
 
 
 @_node(10)
-class Equiv(Formula):
+class Equiv(_Binary):
     """Equivalence ``left <-> right``."""
     left: Formula
     right: Formula
 
 
 @_node(11)
-class Until(Formula):
+class Until(_Binary):
     """``left U right``: right holds at some position, left at every one before it."""
     left: Formula
     right: Formula
 
 
 @_node(12)
-class Release(Formula):
+class Release(_Binary):
     """``left R right``: right holds up to and including the first left (or to the end)."""
     left: Formula
     right: Formula
 
 
 @_node(13)
-class WeakUntil(Formula):
+class WeakUntil(_Binary):
     """``left W right``: ``left U right`` or ``G left``."""
     left: Formula
     right: Formula
 
 
 @_node(14)
-class StrongRelease(Formula):
+class StrongRelease(_Binary):
     """``left M right``: ``left R right`` and left does happen (``right U (left & right)``)."""
     left: Formula
     right: Formula

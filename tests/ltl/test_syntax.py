@@ -103,3 +103,10 @@ def test_fuzz_only_syntax_errors_escape(text):
 def test_deep_nesting_is_a_syntax_error():
     with pytest.raises(LTLSyntaxError, match="nested too deeply"):
         parse("(" * 5000 + "a" + ")" * 5000)
+
+
+def test_constructors_check_their_operands():
+    for bad in (lambda: Not("a"), lambda: Until(a, 3), lambda: And((a,)), lambda: Or((a, "b")),
+                lambda: Prop(""), lambda: parse("true").__class__("yes")):
+        with pytest.raises((TypeError, ValueError)):
+            bad()
