@@ -319,11 +319,11 @@ def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Pa
     checks = Path(checks) if checks is not None else default_checks()
     if not checks.is_dir():
         raise GradingError(f"{checks}: no hidden checks there (set LABKIT_CHECKS to their folder)")
-    folders = students(submissions)
+    if Path(out).resolve() == Path(submissions).resolve():
+        raise GradingError(f"{out}: the reports would be written among the submissions")
+    folders = [f for f in students(submissions) if f.resolve() != Path(out).resolve()]
     if not folders:
         raise GradingError(f"{submissions}: no student folders in it")
-    if Path(out).resolve() in [f.resolve() for f in folders] or Path(out).resolve() == Path(submissions).resolve():
-        raise GradingError(f"{out}: the reports would be written into the submissions")
     before = checks_api.digest(checks)
     suite = checks_api.load(checks)
     results = {}

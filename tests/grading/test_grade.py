@@ -185,6 +185,8 @@ def test_bad_arguments_are_grading_errors(tmp_path, graded):
         grade(tmp_path / "empty", tmp_path / "out", checks=graded["course"]["checks"])
     with pytest.raises(GradingError, match="no hidden checks"):
         grade(graded["subs"], tmp_path / "out", checks=tmp_path / "no-checks")
+    with pytest.raises(GradingError, match="written among the submissions"):
+        grade(graded["subs"], graded["subs"], checks=graded["course"]["checks"])
 
 
 def test_cli_grade_prints_totals_and_json(graded, tmp_path, monkeypatch, capsys):
@@ -195,7 +197,9 @@ def test_cli_grade_prints_totals_and_json(graded, tmp_path, monkeypatch, capsys)
     monkeypatch.setenv("LABKIT_CHECKS", str(graded["course"]["checks"]))
     assert main(["grade", str(subs), "--out", str(tmp_path / "o"), "--jobs", "2"]) == 0
     assert "reference                     8 / 8" in capsys.readouterr().out
-    assert main(["grade", str(subs), "--out", str(tmp_path / "o"), "--json"]) == 0
+    assert main(["grade", str(subs), "--out", str(subs / "grades"), "--json"]) == 0
+    capsys.readouterr()
+    assert main(["grade", str(subs), "--out", str(subs / "grades"), "--json"]) == 0  # not graded as a student
     summary = json.loads(capsys.readouterr().out)
     assert summary["totals"] == [["reference", 8.0, 8.0]] and summary["max"] == 8.0
     assert main(["grade", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 2
