@@ -202,8 +202,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Entry point of the ``labkit`` console script."""
+    import matplotlib
+
     from labkit.errors import LabkitError
 
+    matplotlib.use("Agg")  # the command line is headless: figures go to files, never to windows
     args = build_parser().parse_args(argv)
     try:
         return args.fn(args)

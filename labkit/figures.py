@@ -11,10 +11,6 @@ from __future__ import annotations
 import importlib
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-
 SOURCES = (
     "labkit.ltl.draw",
     "labkit.planning.viz",

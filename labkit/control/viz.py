@@ -10,17 +10,14 @@ table with a wall, two objects and a target region.
 from __future__ import annotations
 
 import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg") if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline") else None
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from labkit.control.controller import Controller, Goal, simulate  # noqa: E402
-from labkit.control.distances import point_line_distance, point_plane_distance, point_point_distance  # noqa: E402
-from labkit.control.geometry import Cylinder, Plane, Region  # noqa: E402
-from labkit.control.vfi import semi_cylinder_rows  # noqa: E402
-from labkit.robot import jaco, planar  # noqa: E402
+from labkit.control.controller import Controller, Goal, simulate
+from labkit.control.distances import point_line_distance, point_plane_distance, point_point_distance
+from labkit.control.geometry import Cylinder, Plane, Region
+from labkit.control.vfi import semi_cylinder_rows
+from labkit.robot import jaco, planar
 
 # ----------------------------------------------------------------------------- teaching scenes
 #: Planar arm (x-z plane): a wall at x = 1.05, an object at x = 0.62 (top 0.3 m), a region beyond it.

@@ -8,13 +8,10 @@ from __future__ import annotations
 
 import math
 
-import matplotlib
+import matplotlib.pyplot as plt
+from matplotlib.patches import Circle, FancyArrowPatch, Rectangle
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import Circle, FancyArrowPatch, Rectangle  # noqa: E402
-
-from labkit import fast_mode  # noqa: E402
+from labkit import fast_mode
 
 
 def _node_circle(ax, xy, text, colour="#dde8f6", r=0.32, fs=9):
