@@ -14,8 +14,19 @@ class LTLSyntaxError(LabkitError, ValueError):
 
     def __init__(self, message: str, text: str = "", pos: int = 0):
         self.text, self.pos, self.reason = text, pos, message
-        caret = f"\n  {text}\n  {' ' * pos}^" if text else ""
-        super().__init__(f"{message} at position {pos}{caret}")
+        super().__init__(f"{message} at position {pos}{_caret(text, pos)}")
+
+
+def _caret(text: str, pos: int) -> str:
+    """The line of ``text`` holding offset ``pos``, with a caret under it (tabs kept)."""
+    if not text:
+        return ""
+    start = text.rfind("\n", 0, pos) + 1
+    end = text.find("\n", pos)
+    line = text[start:] if end < 0 else text[start:end]
+    pad = "".join("\t" if ch == "\t" else " " for ch in line[: pos - start])
+    where = f" (line {text.count(chr(10), 0, pos) + 1})" if "\n" in text else ""
+    return f"{where}\n  {line}\n  {pad}^"
 
 
 class NotCoSafeError(LabkitError, ValueError):

@@ -10,15 +10,12 @@ from __future__ import annotations
 import math
 import time
 
-import matplotlib
+import matplotlib.pyplot as plt
+from matplotlib.patches import Circle, FancyArrowPatch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import Circle, FancyArrowPatch  # noqa: E402
-
-from labkit import fast_mode  # noqa: E402
-from labkit.ltl.automata import to_dfa  # noqa: E402
-from labkit.ltl.syntax import And, Const, Not, Prop, parse  # noqa: E402
+from labkit import fast_mode
+from labkit.ltl.automata import to_dfa
+from labkit.ltl.syntax import And, Const, Not, Prop, parse
 
 __all__ = ["draw_dfa", "short_names", "coverage_curve", "FIGURES",
            "PHI1", "PHI2", "FIG3", "OBJECTS"]
