@@ -159,61 +159,60 @@ def _compare_each(c, got, want):
     return f"wrong for {len(wrong)} of {len(want)} inputs; for {describe(c.each[k])}: {verdict}"
 
 
-def judge(prep, run: dict, scanned=()) -> ExerciseResult:
-    """Score one exercise from what its sandbox sent back (see the module docstring)."""
+def _case_result(c, want, msg, run) -> CaseResult:
+    """The verdict on one case from the message its call sent back (None: no message)."""
     from labkit.grading import wire
 
+    if msg is not None and msg.get("reference"):
+        names = ", ".join(s.replace(":", ".") for s in msg["reference"])
+        return CaseResult(c.name, False, f"calls labkit's reference {names}")
+    if run.get("cell") is False:
+        return CaseResult(c.name, False, "the exercise cell raised an error", last_lines(run.get("cell_error")))
+    if msg is None:
+        return CaseResult(c.name, False, run.get("fate") or "no result came back", last_lines(run.get("stderr"), 4))
+    if not msg.get("ok"):
+        tail, mro = last_lines(str(msg.get("error", ""))), msg.get("mro") or []
+        if mro[:1] == ["NotImplementedError"]:
+            return CaseResult(c.name, False, "not implemented yet (raises NotImplementedError)")
+        if c.raises is not None:
+            return CaseResult(c.name, True) if c.raises in mro else \
+                CaseResult(c.name, False, f"raised {mro[0] if mro else 'an error'}, expected a {c.raises}", tail)
+        on = "" if msg.get("index") is None or c.each is None else f" on input {describe(c.each[msg['index']])}"
+        return CaseResult(c.name, False, f"raised an error{on}", tail)
+    if c.raises is not None:
+        return CaseResult(c.name, False, f"returned a value, expected a {c.raises} to be raised")
+    try:
+        got = wire.decode(msg.get("value"))
+    except Exception as exc:  # a malformed value from the student's process
+        return CaseResult(c.name, False, f"returned a value the grader cannot read ({exc})")
+    verdict = _compare_each(c, got, want) if c.each is not None else _compare(c.compare, got, want)
+    return CaseResult(c.name, verdict is None, verdict or "")
+
+
+def _condensed(results: list) -> list:
+    """Feedback without repetition: one line if every case failed alike, and an error
+    text quoted only the first time it appears."""
+    if len(results) > 1 and len({(r.passed, r.message, r.detail) for r in results}) == 1 and not results[0].passed:
+        return [CaseResult(f"all {len(results)} cases", False, results[0].message, results[0].detail)]
+    out, seen = [], set()
+    for r in results:
+        out.append(CaseResult(r.name, False, r.message + " (the same as above)") if r.detail and r.detail in seen
+                   else r)
+        seen.add(r.detail)
+    return out
+
+
+def judge(prep, run: dict, scanned=()) -> ExerciseResult:
+    """Score one exercise from what its sandbox sent back (see the module docstring)."""
     ex = prep.exercise
     used = set(scanned) | set(run.get("cell_reference") or [])
     results = []
     for i, (c, want) in enumerate(zip(prep.cases, prep.expected)):
         msg = run["cases"][i] if i < len(run["cases"]) else None
-        if msg is not None:
-            used |= set(msg.get("reference") or [])
-        if msg is not None and msg.get("reference"):
-            names = ", ".join(s.replace(":", ".") for s in msg["reference"])
-            results.append(CaseResult(c.name, False, f"calls labkit's reference {names}"))
-        elif run.get("cell") is False:
-            results.append(CaseResult(c.name, False, "the exercise cell raised an error",
-                                      last_lines(run.get("cell_error"))))
-        elif msg is None:
-            why = run.get("fate") or "no result came back"
-            results.append(CaseResult(c.name, False, why, last_lines(run.get("stderr"), 4)))
-        elif not msg.get("ok"):
-            error = str(msg.get("error", ""))
-            tail = last_lines(error)
-            mro = msg.get("mro") or []
-            on = "" if msg.get("index") is None or c.each is None else \
-                f" on input {describe(c.each[msg['index']])}"
-            if "NotImplementedError" in mro[:1]:
-                results.append(CaseResult(c.name, False, "not implemented yet (raises NotImplementedError)"))
-            elif c.raises is not None and c.raises in mro:
-                results.append(CaseResult(c.name, True))
-            elif c.raises is not None:
-                results.append(CaseResult(c.name, False, f"raised {mro[0] if mro else 'an error'}, "
-                                                         f"expected a {c.raises}", tail))
-            else:
-                results.append(CaseResult(c.name, False, f"raised an error{on}", tail))
-        elif c.raises is not None:
-            results.append(CaseResult(c.name, False, f"returned a value, expected a {c.raises} to be raised"))
-        else:
-            try:
-                got = wire.decode(msg.get("value"))
-            except Exception as exc:  # a malformed value from the student's process
-                results.append(CaseResult(c.name, False, f"returned a value the grader cannot read ({exc})"))
-                continue
-            verdict = _compare_each(c, got, want) if c.each is not None else _compare(c.compare, got, want)
-            results.append(CaseResult(c.name, verdict is None, verdict or ""))
-    if len(results) > 1 and len({(r.passed, r.message, r.detail) for r in results}) == 1 and not results[0].passed:
-        results = [CaseResult(f"all {len(results)} cases", False, results[0].message, results[0].detail)]
-    seen = set()
-    for i, r in enumerate(results):  # an error repeated case after case is quoted once
-        if r.detail and r.detail in seen:
-            results[i] = CaseResult(r.name, False, r.message + " (the same as above)")
-        seen.add(r.detail)
+        used |= set((msg or {}).get("reference") or [])
+        results.append(_case_result(c, want, msg, run))
     weights = sum(c.weight for c in prep.cases)
-    score = ex.points * sum(c.weight for c, r in zip(prep.cases, results) if r.passed) / weights \
-        if len(results) == len(prep.cases) else 0.0
+    score = ex.points * sum(c.weight for c, r in zip(prep.cases, results) if r.passed) / weights
     note = ""
     if used:
         names = ", ".join(s.replace(":", ".") for s in sorted(used))
@@ -224,7 +223,7 @@ def judge(prep, run: dict, scanned=()) -> ExerciseResult:
         note = "the exercise cell raised an error"
     elif run.get("fate") and not run.get("done"):
         note = run["fate"]
-    return ExerciseResult(ex.id, ex.notebook, ex.points, round(score, 4), tuple(results), note,
+    return ExerciseResult(ex.id, ex.notebook, ex.points, round(score, 4), tuple(_condensed(results)), note,
                           run.get("seconds", 0.0))
 
 
