@@ -489,7 +489,7 @@ def load(directory: Path) -> list[NotebookChecks]:
         if not isinstance(notebook, str):
             raise GradingError(f"{path}: a check module needs NOTEBOOK = '<file>.ipynb'")
         exercises = []
-        for obj in vars(module).values():
+        for obj in list(vars(module).values()):
             if isinstance(obj, Exercise):
                 if obj.id in seen:
                     raise GradingError(f"{path}: exercise {obj.id} already declared in {seen[obj.id]}")

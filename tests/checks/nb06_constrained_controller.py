@@ -1,6 +1,8 @@
 """Hidden checks of notebook 06 (the constrained kinematic controller, eq. 2-3): the W, w
 of eq. (3) for a list of planes, and the QP of eq. (2), against :mod:`labkit.control`.
 A QP answer is judged by feasibility and optimality (any correct solver passes)."""
+import warnings
+
 import numpy as np
 
 from labkit.control.geometry import Plane
@@ -45,7 +47,8 @@ def objective(x, J, x_tilde, eta, lam):
 
 
 def qp_compare(got, problem):
-    """Feasible (1e-5) and as good as labkit's minimiser (relative 1e-5)."""
+    """Feasible (to 1e-4, what a QP solver at its default tolerances reaches) and as good
+    as labkit's minimiser (to 1e-4 relative); a wrong formulation misses by far more."""
     x_ref, J, x_tilde, W, w, eta, lam, qd_max = problem
     try:
         x = np.asarray(got, dtype=float).reshape(-1)
@@ -56,10 +59,10 @@ def qp_compare(got, problem):
     if not np.all(np.isfinite(x)):
         return f"returned {describe(x)}, which is not finite"
     slack = max(float(np.max(W @ x - w, initial=-np.inf)), float(np.max(np.abs(x) - qd_max)))
-    if slack > 1e-5:
+    if slack > 1e-4:
         return f"returned {describe(x)}, which violates a constraint by {slack:.3g}"
     f, f_ref = objective(x, J, x_tilde, eta, lam), objective(x_ref, J, x_tilde, eta, lam)
-    if f > f_ref + 1e-5 * (1.0 + abs(f_ref)):
+    if f > f_ref + 1e-4 * (1.0 + abs(f_ref)):
         return f"returned {describe(x)}, which is feasible but not the minimiser (its cost is too high)"
     return None
 
@@ -69,6 +72,23 @@ def problem(J, x_tilde, W, w, eta, lam, qd_max):
     qd_max, w, x_tilde = (np.asarray(v, dtype=float) for v in (qd_max, w, x_tilde))
     x_ref = solve_eq2(J, x_tilde, W, w, eta, lam, lower=-qd_max, upper=qd_max)
     return (x_ref, J, x_tilde, W, w, eta, lam, qd_max)
+
+
+def plainly_solvable(J, x_tilde, W, w, eta, lam, qd_max) -> bool:
+    """Does cvxpy's default solver, on the notebook's plain formulation, solve it? (A
+    hidden case must not hinge on a solver's iteration limit.)"""
+    import cvxpy as cp
+
+    x = cp.Variable(np.shape(J)[1])
+    cost = cp.sum_squares(J @ x + eta * x_tilde) + lam * cp.sum_squares(x)
+    problem = cp.Problem(cp.Minimize(cost), [x <= qd_max, x >= -qd_max, W @ x <= w])
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "solution may be inaccurate": then it is not OPTIMAL
+            problem.solve()
+    except cp.SolverError:
+        return False
+    return problem.status == cp.OPTIMAL
 
 
 @exercise("06-qp", points=3, reference={"solve_qp": "labkit.control.qp:solve_eq2"},
@@ -85,10 +105,17 @@ def qp(rng):
                  [-0.5, -0.5], 1.0, 0.1, [1.0, 1.0], error=ValueError)
     yield raises("a row beyond the velocity limits: infeasible", f, [[0.0, 1.0]], [0.0], [[1.0, 0.0]],
                  [-2.0], 1.0, 0.01, [1.0, 1.0], error=ValueError)
-    for i in range(5):
+    args = ([[1.0, 1.0]], [1.0], np.zeros((0, 2)), np.zeros(0), 1.0, 2.0, [5.0, 5.0])
+    yield case("heavy damping shortens the step", f, *args, expect=problem(*args), compare=qp_compare)
+    i = 0
+    while i < 7:
         k, n, m = int(rng.integers(1, 4)), int(rng.integers(2, 7)), int(rng.integers(1, 6))
+        lam = float(rng.uniform(0.001, 0.05)) if i < 4 else float(rng.uniform(0.5, 3.0))
         args = (rng.normal(size=(k, n)), rng.normal(size=k), rng.normal(size=(m, n)),
-                rng.uniform(0.01, 0.5, size=m), float(rng.uniform(0.5, 5)), float(rng.uniform(0.001, 0.05)),
+                rng.uniform(0.01, 0.5, size=m), float(rng.uniform(0.5, 5)), lam,
                 rng.uniform(0.3, 1.0, size=n))
-        yield case(f"random eq. (2) with {k} task rows, {n} joints, {m} VFI rows #{i}", f, *args,
+        if not plainly_solvable(*args):
+            continue
+        i += 1
+        yield case(f"random eq. (2) with {k} task rows, {n} joints, {m} VFI rows, λ = {lam:.3g} #{i}", f, *args,
                    expect=problem(*args), compare=qp_compare)
