@@ -99,6 +99,10 @@ def test_exercise_cells_follow_the_conventions(notebook):
         free -= _bound_names(tree) | set(dir(builtins))
         if free:
             problems.append(f"cell {i} ({meta['exercise']}) uses names it does not define: {sorted(free)}")
+        following = nb["cells"][i + 1].get("metadata", {}).get("labkit", {}) if i + 1 < len(nb["cells"]) else {}
+        if following.get("check") != meta["exercise"]:
+            problems.append(f"cell {i + 1}, right after exercise {meta['exercise']}, is not its visible check "
+                            f"(metadata {{\"labkit\": {{\"check\": \"{meta['exercise']}\"}}}})")
         names = set(meta.get("names", []))
         for j in range(i + 1, len(nb["cells"])):
             later = nb["cells"][j]
