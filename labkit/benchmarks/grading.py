@@ -25,7 +25,7 @@ def _course_notebooks() -> list[Path]:
             if any(exercise_of(c) for c in read_notebook(p)["cells"])]
 
 
-def _references() -> dict:
+def references() -> dict:
     """exercise id -> {graded name: "module:qualname"} from the hidden checks."""
     import importlib.util
 
@@ -41,6 +41,18 @@ def _references() -> dict:
             if isinstance(v, Exercise):
                 refs[v.id] = dict(v.reference)
     return refs
+
+
+def cheat(source: str, references: dict) -> str:
+    """An exercise cell whose graded functions only hand over to labkit's reference
+    (``references``: graded name -> ``"module:qualname"``, as the hidden checks declare)."""
+    lines = [source]
+    for graded, spec in references.items():
+        module, _, qualname = spec.partition(":")
+        if graded is not None and "." not in qualname:
+            lines.append(f"\nfrom {module} import {qualname} as _reference_{graded}\n\n"
+                         f"def {graded}(*args, **kwargs):\n    return _reference_{graded}(*args, **kwargs)\n")
+    return "".join(lines)
 
 
 def _broken(nb: dict, kind: str, name: str, refs: dict, first: bool = True) -> dict | None:
@@ -62,14 +74,8 @@ def _broken(nb: dict, kind: str, name: str, refs: dict, first: bool = True) -> d
             bad = "import os\n" + student_source(src).replace("raise NotImplementedError()", "os._exit(1)")
         elif kind == "wrong":
             bad = student_source(src).replace("raise NotImplementedError()", "return None")
-        elif kind == "cheats":  # every graded function hands over to labkit's reference
-            lines = [src]
-            for graded, spec in refs.get(exercise_of(nb["cells"][i])["exercise"], {}).items():
-                module, _, qualname = spec.partition(":")
-                if graded is not None and "." not in qualname:
-                    lines.append(f"\nfrom {module} import {qualname} as _reference\n\n"
-                                 f"def {graded}(*args, **kwargs):\n    return _reference(*args, **kwargs)\n")
-            bad = "".join(lines)
+        elif kind == "cheats":
+            bad = cheat(src, refs.get(exercise_of(nb["cells"][i])["exercise"], {}))
         else:
             bad = src
         out["cells"][i] = dict(out["cells"][i], source=bad)
@@ -81,7 +87,7 @@ def make_class(dest: Path, n: int) -> list[str]:
     from labkit.grading.release import notebook_text, read_notebook, release_notebook
 
     notebooks = [(p.name, read_notebook(p)) for p in _course_notebooks()]
-    refs = _references()
+    refs = references()
     kinds = []
     for s in range(n):
         folder = dest / f"student{s:02d}"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from labkit.benchmarks.grading import cheat, references
 from labkit.grading import checks as checks_api
 from labkit.grading import grade, release
 from labkit.grading.release import cell_source, exercise_of, release_notebook
@@ -181,9 +182,16 @@ def course_graded(tmp_path_factory):
     subs, out = root / "submissions", root / "out"
     (subs / "reference").mkdir(parents=True)
     (subs / "mutant").mkdir(parents=True)
+    (subs / "cheat").mkdir(parents=True)
+    refs = references()
     for name in course:
         shutil.copy(NOTEBOOKS / name, subs / "reference" / name)
-        (subs / "mutant" / name).write_text(json.dumps(mutant_notebook(json.loads((NOTEBOOKS / name).read_text()))))
+        nb = json.loads((NOTEBOOKS / name).read_text())
+        (subs / "mutant" / name).write_text(json.dumps(mutant_notebook(nb)))
+        for cell in nb["cells"]:
+            if exercise_of(cell):
+                cell["source"] = cheat(cell_source(cell), refs.get(exercise_of(cell)["exercise"], {}))
+        (subs / "cheat" / name).write_text(json.dumps(nb))
     release(subs / "reference", subs / "released") if course else (subs / "released").mkdir()
     summary = grade(subs, out, jobs=2, progress=False, checks=CHECKS) if course else None
     return course, out, summary
@@ -215,3 +223,19 @@ def test_every_exercise_loses_points_for_wrong_answers(course_graded):
         for ex_id, meta in exercises.items():
             assert float(rows["mutant"][ex_id]) < float(meta["points"]), f"{ex_id} is blind to wrong answers"
     assert "uses labkit's reference" not in feedback and "raised an error" not in feedback
+
+
+def test_solutions_that_call_labkits_reference_earn_nothing(course_graded):
+    course, out, summary = course_graded
+    assert course, "the course has no notebook with exercises yet"
+    import csv
+
+    rows = {r["student"]: r for r in csv.DictReader((out / "grades.csv").open())}
+    feedback = (out / "feedback" / "cheat.md").read_text()
+    cheated = [ex_id for ex_id, refs in references().items()
+               if any(g is not None and "." not in spec.partition(":")[2] for g, spec in refs.items())]
+    assert cheated
+    for ex_id in cheated:
+        assert float(rows["cheat"][ex_id]) == 0.0, ex_id
+        assert f"### {ex_id}: 0 /" in feedback
+    assert feedback.count("a solution that calls the reference earns no points") == len(cheated)
