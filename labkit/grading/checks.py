@@ -134,7 +134,7 @@ def _diff(got, expected, close_to, path: str = "") -> str | None:
         if not isinstance(got, dict):
             return f"returned a {type(got).__name__}{at}, expected a dict"
         if set(got) != set(expected):
-            missing, extra = len(set(expected) - set(got)), sorted(map(repr, set(got) - set(expected)))[:3]
+            missing, extra = len(set(expected) - set(got)), sorted(map(_repr, set(got) - set(expected)))[:3]
             return (f"returned a dict{at} with wrong keys ({missing} missing"
                     + (f"; unexpected {', '.join(extra)}" if extra else "") + ")")
         for k in expected:
