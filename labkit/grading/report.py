@@ -48,7 +48,10 @@ def csv_text(results, suite) -> str:
 def feedback_markdown(result) -> str:
     """The feedback page of one student: every notebook, exercise and case."""
     lines = [f"# Feedback for {result.student}", "",
-             f"**Total: {points(result.total)} / {points(result.max)}**", ""]
+             f"**Total: {points(result.total)} / {points(result.max)}**", "",
+             "| exercise | notebook | points |", "|---|---|---|"]
+    lines += [f"| {ex.id} | {ex.notebook} | {points(ex.score)} / {points(ex.points)} |" for ex in result.exercises]
+    lines.append("")
     by_notebook = {}
     for ex in result.exercises:
         by_notebook.setdefault(ex.notebook, []).append(ex)
