@@ -82,4 +82,4 @@ def control_step(quick: bool) -> list:
     ]
 
 
-BENCHMARKS = {"control-step": control_step}
+BENCHMARKS = {"control_step": control_step}

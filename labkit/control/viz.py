@@ -290,12 +290,12 @@ def fig_exponential_approach():
 
 
 FIGURES = {
-    "vfi-planar-distances": fig_planar_distances,
-    "vfi-jacobian-check": fig_jacobian_check,
-    "vfi-semi-infinite-cylinder": fig_semi_infinite_cylinder,
-    "vfi-cylinder-switch": fig_cylinder_switch,
-    "controller-planar-response": fig_planar_response,
-    "controller-planar-path": fig_planar_path,
-    "controller-jaco-response": fig_jaco_response,
-    "vfi-exponential-approach": fig_exponential_approach,
+    "vfi_planar_distances": fig_planar_distances,
+    "vfi_jacobian_check": fig_jacobian_check,
+    "vfi_semi_infinite_cylinder": fig_semi_infinite_cylinder,
+    "vfi_cylinder_switch": fig_cylinder_switch,
+    "controller_planar_response": fig_planar_response,
+    "controller_planar_path": fig_planar_path,
+    "controller_jaco_response": fig_jaco_response,
+    "vfi_exponential_approach": fig_exponential_approach,
 }

@@ -1,9 +1,9 @@
-"""The control-step benchmark runs and reports its split and the cvxpy ratio (no timing asserted)."""
+"""The control_step benchmark runs and reports its split and the cvxpy ratio (no timing asserted)."""
 from labkit.benchmarks.control import BENCHMARKS
 
 
 def test_control_step_benchmark_rows():
-    rows = BENCHMARKS["control-step"](quick=True)
+    rows = BENCHMARKS["control_step"](quick=True)
     names = [r["name"] for r in rows]
     assert len(rows) == 6 and names[0].startswith("control step, OSQP")
     assert all(r["median"] > 0 for r in rows)
