@@ -15,7 +15,8 @@ Build a :class:`Goal` from plain primitives, make a :class:`Controller` once, th
     result = controller.step(q, goal)                  # StepResult
     q = q + dt * result.qdot
 
-What one step solves (eq. 2): ``min |J q_dot + eta x_tilde|^2 + lam |q_dot|^2`` s.t.
+What one step solves (eq. 2): ``min |J q_dot + eta x_tilde|^2 + lam |q_dot|^2`` (plus the
+two cost terms below) s.t.
 
 - the task error ``x_tilde = z_ee - height``, the signed distance of the end effector to
   the horizontal plane of the target region (§3.3), with ``J`` its Jacobian row;
@@ -31,6 +32,18 @@ error of the tool z axis ``a`` from pointing straight down and ``J_e = -[a]_x J_
 The paper's task only fixes the height; a gripper that reaches the height tilted or
 sideways cannot close around an object standing on the table, nor set one down upright.
 The yaw about the vertical stays free. Turn it off for the planar arm.
+
+**Departure from the paper (a local controller near its joint limits):** the cost also
+holds a joint-limit repulsion ``w_limit s_i^2 (q_dot_i - k_limit band s_i sign_i)^2`` for
+every joint with finite limits, where ``s_i = max(0, 1 - dist_i / band)`` is how deep
+joint ``i`` is in the band of width ``limit_band`` before its nearer limit and
+``sign_i`` points away from it: inside the band the joint is asked to move back to the
+band's edge at gain ``k_limit``; outside every band the term is exactly zero, so
+eq. (2) is unchanged there. The paper's dampers only stop a joint *at* its limit: near
+the robot's base (the pen and book regions) the JACO folded its elbow (J3) into the
+19 deg limit and stalled there, feasible but short of the height (a local minimum).
+Defaults ``w_limit = 10``, ``limit_band = 0.35`` rad (20 deg), ``k_limit = 1`` 1/s;
+``w_limit = 0`` turns it off.
 
 **Failures:** ``result.qdot`` is never NaN and never stale. If the QP is infeasible (or
 the solver stalls), the controller solves the *least-violating* QP in the region rows
@@ -177,6 +190,8 @@ class Controller:
     point_down : bool — add the gripper-down term (see the module docstring); ``w_down`` its weight.
     eta_joint : float — gain of the joint dampers (default ``eta``).
     max_approach : float — largest approach speed a violated region row demands (m/s).
+    w_limit, limit_band, k_limit : float — joint-limit repulsion (see the module docstring):
+        weight (default 10, 0 turns it off), band width (rad, default 0.35) and gain (1/s, default 1).
 
     Examples
     --------
@@ -193,15 +208,25 @@ class Controller:
 
     def __init__(self, arm, eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, *,
                  backend: str = "osqp", point_down: bool = True, w_down: float = 1.0,
-                 eta_joint: float | None = None, max_approach: float = 0.15):
-        if not (eta > 0 and lam >= 0 and d_safe >= 0 and max_approach > 0 and w_down >= 0):
-            raise ControlError(f"need eta > 0, lam >= 0, d_safe >= 0, max_approach > 0, w_down >= 0; "
-                               f"got eta={eta}, lam={lam}, d_safe={d_safe}, max_approach={max_approach}, w_down={w_down}")
+                 eta_joint: float | None = None, max_approach: float = 0.15,
+                 w_limit: float = 10.0, limit_band: float = 0.35, k_limit: float = 1.0):
+        if not (eta > 0 and lam >= 0 and d_safe >= 0 and max_approach > 0 and w_down >= 0
+                and w_limit >= 0 and limit_band > 0 and k_limit >= 0):
+            raise ControlError(f"need eta > 0, lam >= 0, d_safe >= 0, max_approach > 0, w_down >= 0, "
+                               f"w_limit >= 0, limit_band > 0, k_limit >= 0; got eta={eta}, lam={lam}, "
+                               f"d_safe={d_safe}, max_approach={max_approach}, w_down={w_down}, "
+                               f"w_limit={w_limit}, limit_band={limit_band}, k_limit={k_limit}")
         self.arm, self.eta, self.lam, self.d_safe = arm, float(eta), float(lam), float(d_safe)
         self.backend, self.point_down, self.w_down = backend, bool(point_down), float(w_down)
         self._sqrt_w_down = float(np.sqrt(self.w_down))
         self.eta_joint = self.eta if eta_joint is None else float(eta_joint)
         self.max_approach = float(max_approach)
+        self.w_limit, self.limit_band, self.k_limit = float(w_limit), float(limit_band), float(k_limit)
+        limited = np.isfinite(arm.q_min) & np.isfinite(arm.q_max)
+        self._limited = np.flatnonzero(limited) if self.w_limit > 0 else np.zeros(0, dtype=int)
+        self._sqrt_w_limit = float(np.sqrt(self.w_limit))
+        self._band_lo = arm.q_min[self._limited] + self.limit_band  # the bands' inner edges
+        self._band_hi = arm.q_max[self._limited] - self.limit_band
         if backend not in BACKENDS:
             raise ControlError(f"unknown QP backend {backend!r}; choose one of {', '.join(BACKENDS)}")
         self._solvers = {}
@@ -247,11 +272,22 @@ class Controller:
         x_tilde = p[2] - goal.height
         e_down, J_down = axis_alignment(pose[:3, :3], jac[3:])
         rows = 4 if self.point_down else 1
-        A, b = np.empty((rows, self.arm.n)), np.empty(rows)
+        joints = self._limited
+        A, b = np.zeros((rows + len(joints), self.arm.n)), np.empty(rows + len(joints))
         A[0], b[0] = J_t[2], eta * x_tilde
         if self.point_down:
             s = self._sqrt_w_down
-            A[1:], b[1:] = s * J_down, (s * eta) * e_down
+            A[1:4], b[1:4] = s * J_down, (s * eta) * e_down
+        if len(joints):  # joint-limit repulsion (module docstring); zero rows outside the bands
+            qj = q[joints]
+            b[rows:] = 0.0
+            if (qj < self._band_lo).any() or (qj > self._band_hi).any():
+                band = self.limit_band
+                lo = np.maximum(0.0, (self._band_lo - qj) / band)  # depth s_i into the band, in [0, 1]
+                hi = np.maximum(0.0, (qj - self._band_hi) / band)
+                s = self._sqrt_w_limit * (lo + hi)
+                A[rows + np.arange(len(joints)), joints] = s
+                b[rows:] = -s * (self.k_limit * band) * (lo - hi)
         lower, upper = joint_box(self.arm, q, self.eta_joint)
         down = acos(min(1.0, max(-1.0, -float(pose[2, 2]))))
         return QP(A, b, self.lam, W, w, lower, upper), (float(x_tilde), down, p.copy(), clearance, on)

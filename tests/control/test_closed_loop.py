@@ -4,9 +4,9 @@
 regions at random heights (3 cm below to 20 cm above the table top). Stated time: within
 T = 10 s the end effector is inside the region's lateral faces, within 1 cm of the
 target height (or of the table's margin, for targets drawn below it) and within 0.05 rad
-of pointing down. Known limitation of a local controller: from a few starts the arm
-folds into the J3 limit next to the base (book/pen regions) and stops there, feasibly
-but short of the height; those runs must end at a joint limit and are at most 3 of 50.
+of pointing down. Every run must succeed: without the controller's joint-limit
+repulsion the arm folds into the J3 limit next to the base (pen region) from some starts
+and stalls there, feasibly but short of the height (test_joint_limit_repulsion_...).
 A second test starts low behind an object, so the hand must slide around its cylinder.
 """
 import numpy as np
@@ -42,7 +42,7 @@ def test_fifty_random_start_poses_reach_random_regions_safely(paper):
     rng = np.random.default_rng(2024)
     ctl = Controller(paper.arm, eta=ETA, lam=0.01, d_safe=0.02)
     arm, names = paper.arm, paper.scene.location_names
-    times, stuck, worst_keep_out, worst_envelope = [], [], 0.0, 0.0
+    times, worst_keep_out, worst_envelope = [], 0.0, 0.0
     closest, active_runs = np.inf, 0
     for trial in range(50):
         # Some heights lie below the table's margin (d_safe): then the table row must stop the hand.
@@ -66,18 +66,14 @@ def test_fifty_random_start_poses_reach_random_regions_safely(paper):
         steps = np.arange(len(planes))[:, None]
         envelope = np.maximum(planes[0], 0.0) * (1 - ETA * DT) ** steps
         worst_envelope = max(worst_envelope, (envelope - planes).max())
-        if done(ctl.step(q[-1] + DT * qdot[-1], goal)) or len(q) < T / DT:
-            times.append(log["t"][-1] + DT)
-        else:
-            at_limit = np.any(np.isclose(q[-1], arm.q_min, atol=0.02) | np.isclose(q[-1], arm.q_max, atol=0.02))
-            assert at_limit, f"trial {trial}: stopped short of {goal.region.name} away from any joint limit"
-            stuck.append(goal.region.name)
+        assert done(ctl.step(q[-1] + DT * qdot[-1], goal)) or len(q) < T / DT, \
+            f"trial {trial}: {goal.region.name} not reached in {T} s (stopped at q = {q[-1].round(3)})"
+        times.append(log["t"][-1] + DT)
     assert worst_keep_out <= 1e-3, worst_keep_out
     assert worst_envelope <= 1e-4, worst_envelope
-    assert len(stuck) <= 3 and set(stuck) <= {"book", "pen"}, stuck
-    assert max(times) <= T
+    assert len(times) == 50 and max(times) <= T
     print(f"\nreached {len(times)}/50, median {np.median(times):.2f} s, max {max(times):.2f} s; "
-          f"stuck at J3 limit: {stuck}; worst keep-out violation {worst_keep_out * 1e3:.3f} mm "
+          f"worst keep-out violation {worst_keep_out * 1e3:.3f} mm "
           f"(closest {closest * 1e3:.2f} mm, keep-out rows active in {active_runs} runs); "
           f"worst envelope excess {worst_envelope:.2e} m")
     assert active_runs >= 10  # the safety rows were really exercised
@@ -107,3 +103,17 @@ def test_the_hand_slides_around_objects_in_its_way(paper, capfd):
         assert zones.min() >= -1e-3 and log["clearance"][:, 4:n_planes].min() >= -1e-3
         assert set(log["status"]) <= {"optimal", "relaxed"}
     assert "Polishing" not in capfd.readouterr().out  # OSQP 1.x's unguarded message (osqp #785)
+
+
+def test_joint_limit_repulsion_keeps_the_elbow_out_of_its_limit_near_the_base(paper):
+    # From this honest random start (seed 2024, trial 24 of the test above) the hand passes over the
+    # robot's base on its way to the pen region; the paper's controller (w_limit = 0) folds J3
+    # into its 19 deg limit and stalls there, short of the height; the repulsion gets it in.
+    q0 = np.radians([214.7, 179.7, 40.8, 204.6, -54.3, 56.7])
+    goal = paper.goal("pen", paper.top - 0.002)
+    done = reached(goal, paper.top + 0.02)
+    for w_limit, reaches in ((0.0, False), (10.0, True)):
+        log = simulate(Controller(paper.arm, eta=ETA, w_limit=w_limit), q0, goal, T, dt=DT, until=done)
+        assert (len(log["t"]) < T / DT) == reaches, w_limit
+        if not reaches:
+            assert np.isclose(log["q"][-1, 2], paper.arm.q_min[2], atol=0.02)  # stalled at the J3 limit
