@@ -273,8 +273,8 @@ def fig_planar_path():
 
 
 def fig_jaco_response():
-    """Stage 6: eq. (2) on the kinematic JACO with the gripper-down term: errors, clearances, active rows."""
-    return plot_response(jaco_run(), eta=2.0, title="kinematic JACO, eq. (2) + gripper down")
+    """Stage 6: eq. (2) on the kinematic JACO with the gripper-down and joint-limit terms: errors, clearances, active rows."""
+    return plot_response(jaco_run(), eta=2.0, title="kinematic JACO, eq. (2) + gripper down + joint limits")
 
 
 def fig_exponential_approach():
