@@ -225,16 +225,18 @@ def table1_figure(rows=None):
         xs = [j + (i - 2) * width for j in range(len(rows))]
         ax1.bar(xs, times, width, yerr=errs, label=name)
         ax2.bar(xs, nodes, width, label=name)
-        for x, t in zip(xs, times):
-            ax1.text(x, t * 1.15, f"{t * 1e3:.3g}" if t < 1 else f"{t:.2f}s", ha="center", fontsize=6, rotation=90)
+        for x, t, e in zip(xs, times, errs):
+            ax1.text(x, (t + e) * 1.12, f"{t:.3g} s" if t >= 0.1 else f"{t * 1e3:.2g} ms",
+                     ha="center", va="bottom", fontsize=6)
     for ax in (ax1, ax2):
         ax.set_xticks(range(len(rows)))
         ax.set_xticklabels([f"{r['task']}\n|A|={r['states']}, |E|={r['edges']}" for r in rows])
         ax.set_yscale("log")
     ax1.set_ylabel("planning time (s), mean ± s.d.")
-    ax2.set_ylabel("product nodes (paper: explored; explicit: |V_P|; on the fly: generated)")
-    ax1.legend(fontsize=7)
-    ax1.set_title("Table 1: time (labels in ms unless marked s)", fontsize=9)
+    ax2.set_ylabel("product nodes\n(paper: explored; explicit: |V_P|; on the fly: generated)", fontsize=9)
+    ax1.set_ylim(top=ax1.get_ylim()[1] * 20)  # headroom for the legend above the bars
+    ax1.legend(fontsize=7, ncol=3, loc="upper center")
+    ax1.set_title("Table 1: planning time", fontsize=9)
     ax2.set_title("Table 1: product nodes", fontsize=9)
     fig.tight_layout()
     return fig
@@ -274,7 +276,8 @@ def scale_figure(study=None):
     ax2.set_xlabel("|V_R| (closed form)")
     ax1.set_ylabel("planning time (s)")
     ax2.set_ylabel("product nodes generated")
-    ax1.legend(fontsize=7)
+    ax1.set_ylim(top=ax1.get_ylim()[1] * 20)  # headroom for the legend above the bars
+    ax1.legend(fontsize=7, ncol=3, loc="upper center")
     ax1.set_title("sorting task, labels objects/locations", fontsize=9)
     fig.tight_layout()
     return fig
