@@ -64,15 +64,16 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from math import acos
+from functools import cached_property
+from math import acos, isfinite
 
 import numpy as np
 
-from labkit.control.distances import axis_alignment, point_line_distance, point_plane_distance
 from labkit.control.geometry import Cylinder, Plane, Region
 from labkit.control.qp import BACKENDS, QP, make_backend
-from labkit.control.vfi import cylinder_stack, joint_box, keep_out, plane_stack, semi_cylinder_rows
+from labkit.control.vfi import JointBox, RowPass
 from labkit.errors import ControlError
+from labkit.robot.dh import PointKinematics, check_points
 
 STATUSES = ("optimal", "relaxed", "infeasible-safe-stop", "solver-failed")
 
@@ -108,10 +109,16 @@ class Goal:
             if not isinstance(cyl, Cylinder):
                 raise ControlError(f"Goal.cylinders holds a {type(cyl).__name__}, expected Cylinder")
 
-    def row_names(self) -> tuple:
-        """Names of the VFI rows in order: region faces, keep-out planes, cylinder sides, tops."""
-        return (tuple(p.name for p in self.region.lateral_planes()) + tuple(p.name for p in self.keep_out)
-                + tuple(f"{c.name}:side" for c in self.cylinders) + tuple(f"{c.name}:top" for c in self.cylinders))
+    def row_names(self, points=()) -> tuple:
+        """Names of the VFI rows in order: region faces, keep-out planes, cylinder sides, tops;
+        then for each control point (by name) its keep-out planes, sides and tops, named
+        ``point:plane``, ``point:cylinder:side``, ``point:cylinder:top`` (e.g. ``elbow:table``)."""
+        own = (tuple(p.name for p in self.keep_out) + tuple(f"{c.name}:side" for c in self.cylinders)
+               + tuple(f"{c.name}:top" for c in self.cylinders))
+        names = tuple(p.name for p in self.region.lateral_planes()) + own
+        for point in points:
+            names += tuple(f"{getattr(point, 'name', point)}:{name}" for name in own)
+        return names
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,11 +129,12 @@ class StepResult:
     :data:`STATUSES`; ``detail`` the solver's own words; ``task_error`` x_tilde (m);
     ``down_error`` angle of the tool z axis from straight down (rad); ``position`` of the
     end effector (m). Per VFI row (names in ``names``): ``clearance`` (m: ``d - d_safe``
-    for planes, ``sqrt(D) - R`` for cylinder sides, ``d_top`` for tops; negative means the
-    row's safe value is not met), ``on`` (False for a switched-off cylinder row),
-    ``residual = w - W qdot`` (>= 0 when the row holds) and ``active`` (on and tight to
-    1e-6). ``qp`` is the step's eq. (2) problem (after a ``"relaxed"`` command its region
-    rows show negative residuals); ``seconds`` the solvers' wall time.
+    for planes, ``sqrt(D) - R`` for cylinder sides, ``d_top`` for tops, each less a control
+    point's radius; negative means the row's safe value is not met), ``on`` (False for a
+    switched-off cylinder row), ``residual = w - W qdot`` (>= 0 when the row holds) and
+    ``active`` (on and tight to 1e-6), these two computed when first read. ``qp`` is the
+    step's eq. (2) problem (after a ``"relaxed"`` command its region rows show negative
+    residuals); ``seconds`` the solvers' wall time.
     """
 
     qdot: np.ndarray
@@ -138,44 +146,23 @@ class StepResult:
     names: tuple
     clearance: np.ndarray
     on: np.ndarray
-    residual: np.ndarray
-    active: np.ndarray
     qp: QP
     seconds: float
+
+    @cached_property
+    def residual(self) -> np.ndarray:
+        """``w - W qdot`` per VFI row (>= 0 when the row holds)."""
+        return self.qp.w - self.qp.W @ self.qdot
+
+    @cached_property
+    def active(self) -> np.ndarray:
+        """Rows that are on and tight to 1e-6."""
+        return self.on & (self.residual <= 1e-6)
 
     @property
     def ok(self) -> bool:
         """True when the command is a motion (``"optimal"`` or ``"relaxed"``), False on a safe stop."""
         return self.status in ("optimal", "relaxed")
-
-
-@dataclass(frozen=True, eq=False)
-class _GoalArrays:
-    """A goal's primitives stacked into arrays once, for the vectorised row assembly.
-
-    ``normals``/``offsets`` hold every plane: the 4 region faces, the keep-out planes,
-    then the cylinders' cutting planes; the first ``n_planes`` give eq. (3) rows.
-    """
-
-    normals: np.ndarray
-    offsets: np.ndarray
-    n_planes: int
-    floors: np.ndarray      # lower bound on w of the eq. (3) rows: -max_approach for faces
-    points: np.ndarray      # cylinder axes (c, 3)
-    directions: np.ndarray  # (c, 3)
-    R2: np.ndarray          # squared radii (c,)
-    R: np.ndarray           # radii (c,)
-    planes_on: np.ndarray   # (n_planes,) True: plane rows are never switched off
-    names: tuple
-
-    @classmethod
-    def of(cls, goal: Goal, max_approach: float) -> "_GoalArrays":
-        planes = goal.region.lateral_planes() + goal.keep_out
-        normals, offsets = plane_stack(planes + tuple(c.top for c in goal.cylinders))
-        floors = np.concatenate([np.full(4, -max_approach), np.full(len(goal.keep_out), -np.inf)])
-        points, directions, R2, _, _ = cylinder_stack(goal.cylinders)
-        return cls(normals, offsets, len(planes), floors, points, directions, R2, np.sqrt(R2),
-                   np.ones(len(planes), dtype=bool), goal.row_names())
 
 
 class Controller:
@@ -207,9 +194,9 @@ class Controller:
     """
 
     def __init__(self, arm, eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, *,
-                 backend: str = "osqp", point_down: bool = True, w_down: float = 1.0,
+                 backend: str = "daqp", point_down: bool = True, w_down: float = 1.0,
                  eta_joint: float | None = None, max_approach: float = 0.15,
-                 w_limit: float = 10.0, limit_band: float = 0.35, k_limit: float = 1.0):
+                 w_limit: float = 10.0, limit_band: float = 0.35, k_limit: float = 1.0, points=()):
         if not (eta > 0 and lam >= 0 and d_safe >= 0 and max_approach > 0 and w_down >= 0
                 and w_limit >= 0 and limit_band > 0 and k_limit >= 0):
             raise ControlError(f"need eta > 0, lam >= 0, d_safe >= 0, max_approach > 0, w_down >= 0, "
@@ -227,13 +214,19 @@ class Controller:
         self._sqrt_w_limit = float(np.sqrt(self.w_limit))
         self._band_lo = arm.q_min[self._limited] + self.limit_band  # the bands' inner edges
         self._band_hi = arm.q_max[self._limited] - self.limit_band
+        self._band_lo_list, self._band_hi_list = self._band_lo.tolist(), self._band_hi.tolist()
+        self._limited_list = self._limited.tolist()
         if backend not in BACKENDS:
             raise ControlError(f"unknown QP backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+        self.points = tuple(points)
+        check_points(self.points, arm.n, "Controller(points=...)")
+        self._kin = PointKinematics(arm, self.points)
+        self._box = JointBox(arm, self.eta_joint)
         self._solvers = {}
-        self._goal, self._arrays = None, None
+        self._goal, self._rows, self._names = None, None, ()
 
     # ------------------------------------------------------------------ assembly
-    def _arrays_of(self, goal: Goal) -> _GoalArrays:
+    def _rows_of(self, goal: Goal) -> RowPass:
         if goal is not self._goal:
             if not isinstance(goal, Goal):
                 raise ControlError(f"step() needs a Goal, got {type(goal).__name__}")
@@ -241,56 +234,57 @@ class Controller:
             if np.any(half <= self.d_safe):
                 raise ControlError(f"region {goal.region.name!r} is too small for d_safe={self.d_safe} m: "
                                    f"half extents {half.tolist()} must exceed it")
-            self._goal, self._arrays = goal, _GoalArrays.of(goal, self.max_approach)
-        return self._arrays
+            # The cost rows of eq. (2) (module docstring), as extra rows of the same pass: the
+            # task x_tilde = z_ee - height; the gripper-down term on the tool axis (stacked last),
+            # e = a - (0, 0, -1) with J_e = J_a = -[a]_x J_w; zero rows for the joint-limit
+            # repulsion, filled in by assemble() inside the bands.
+            eta, axis, s = self.eta, len(self.points) + 1, self._sqrt_w_down
+            extra = [(0, np.array([0.0, 0.0, 1.0]), goal.height, eta)]
+            if self.point_down:
+                extra += [(axis, s * e, -s * e[2], eta) for e in np.eye(3)]
+            extra += [(0, np.zeros(3), 0.0, 0.0)] * len(self._limited)
+            self._rows = RowPass(goal.region, goal.keep_out, goal.cylinders, [c.radius for c in self.points],
+                                 self.d_safe, eta, self.max_approach, extra)
+            self._goal, self._names = goal, goal.row_names(self.points)
+        return self._rows
+
+    def row_names(self, goal: Goal) -> tuple:
+        """The names of this controller's VFI rows for ``goal`` (:meth:`Goal.row_names` with its points)."""
+        return goal.row_names(self.points)
+
+    def kinematics(self, q) -> tuple:
+        """The end effector, the control points and the tool axis at ``q``, stacked
+        (:meth:`~labkit.robot.dh.PointKinematics.stacked`)."""
+        return self._kin.stacked(q)
 
     def assemble(self, q, goal: Goal, kinematics=None):
-        """The QP of one step and its log data, from ``arm.kinematics(q)`` (or a given one).
+        """The QP of one step and its log data, from :meth:`kinematics` ``(q)`` (or a given one).
 
         Returns ``(qp, info)`` with ``info = (task_error, down_error, position, clearance, on)``.
         """
         q = np.asarray(q, dtype=float)
-        if q.shape != (self.arm.n,) or not np.isfinite(q).all():
+        ql = q.tolist()
+        if q.shape != (self.arm.n,) or not isfinite(sum(ql)):
             raise ControlError(f"q must be {self.arm.n} finite joint angles, got {q!r}")
-        arrays = self._arrays_of(goal)
-        pose, jac = self.arm.kinematics(q) if kinematics is None else kinematics
-        p, J_t, eta, n_planes = pose[:3, 3], jac[:3], self.eta, arrays.n_planes
-        # Every plane at once: region faces, keep-out planes, cylinder tops.
-        d, J_d = point_plane_distance(p, J_t, arrays.normals, arrays.offsets)
-        # Eq. (3): region faces (demand capped at max_approach) and keep-out planes.
-        W, w = keep_out(d[:n_planes], J_d[:n_planes], self.d_safe, eta)
-        np.maximum(w, arrays.floors, out=w)
-        clearance, on = d - self.d_safe, arrays.planes_on
-        if len(arrays.R):  # eq. (4)-(6)
-            d_top = d[n_planes:]
-            D, J_D = point_line_distance(p, J_t, arrays.points, arrays.directions)
-            W_cyl, w_cyl = semi_cylinder_rows(D, J_D, arrays.R2, d_top, J_d[n_planes:], eta)
-            W, w = np.concatenate((W, W_cyl)), np.concatenate((w, w_cyl))
-            clearance = np.concatenate((clearance[:n_planes], np.sqrt(D) - arrays.R, d_top))
-            on = np.concatenate((on, d_top < 0.0, D < arrays.R2))
-        # Task (eq. 2, §3.3): x_tilde = z_ee - height, J its row; then the gripper-down term.
-        x_tilde = p[2] - goal.height
-        e_down, J_down = axis_alignment(pose[:3, :3], jac[3:])
-        rows = 4 if self.point_down else 1
-        joints = self._limited
-        A, b = np.zeros((rows + len(joints), self.arm.n)), np.empty(rows + len(joints))
-        A[0], b[0] = J_t[2], eta * x_tilde
-        if self.point_down:
-            s = self._sqrt_w_down
-            A[1:4], b[1:4] = s * J_down, (s * eta) * e_down
-        if len(joints):  # joint-limit repulsion (module docstring); zero rows outside the bands
-            qj = q[joints]
-            b[rows:] = 0.0
-            if (qj < self._band_lo).any() or (qj > self._band_hi).any():
-                band = self.limit_band
-                lo = np.maximum(0.0, (self._band_lo - qj) / band)  # depth s_i into the band, in [0, 1]
-                hi = np.maximum(0.0, (qj - self._band_hi) / band)
+        rows = self._rows_of(goal)
+        Ph, J = self._kin.stacked(ql) if kinematics is None else kinematics
+        # eq. (3)-(6) for the end effector and every control point, and the cost rows
+        W, w, A, b, clearance, on = rows(Ph, J)
+        if self._limited_list:
+            self._limit_rows(ql, A, b)
+        lower, upper = self._box(ql)
+        x_tilde, down = float(Ph[0, 2]) - goal.height, acos(min(1.0, max(-1.0, -float(Ph[-1, 2]))))
+        return QP(A, b, self.lam, W, w, lower, upper), (x_tilde, down, Ph[0, :3].copy(), clearance, on)
+
+    def _limit_rows(self, ql, A, b) -> None:
+        """Fill the joint-limit repulsion rows (the last rows of ``A``, ``b``; module docstring) in place."""
+        band, first = self.limit_band, len(b) - len(self._limited_list)
+        for i, (j, lo_edge, hi_edge) in enumerate(zip(self._limited_list, self._band_lo_list, self._band_hi_list)):
+            lo, hi = (lo_edge - ql[j]) / band, (ql[j] - hi_edge) / band  # depth s_i into a band where > 0
+            if lo > 0.0 or hi > 0.0:
+                lo, hi = max(lo, 0.0), max(hi, 0.0)
                 s = self._sqrt_w_limit * (lo + hi)
-                A[rows + np.arange(len(joints)), joints] = s
-                b[rows:] = -s * (self.k_limit * band) * (lo - hi)
-        lower, upper = joint_box(self.arm, q, self.eta_joint)
-        down = acos(min(1.0, max(-1.0, -float(pose[2, 2]))))
-        return QP(A, b, self.lam, W, w, lower, upper), (float(x_tilde), down, p.copy(), clearance, on)
+                A[first + i, j], b[first + i] = s, -s * self.k_limit * band * (lo - hi)
 
     # ------------------------------------------------------------------ solve
     def solve(self, qp: QP):
@@ -323,9 +317,7 @@ class Controller:
             qdot = np.zeros(self.arm.n)
             status = "infeasible-safe-stop" if sol.status == "infeasible" else "solver-failed"
         seconds += sol.seconds
-        residual = qp.w - qp.W @ qdot
-        return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._arrays.names, clearance, on,
-                          residual, on & (residual <= 1e-6), qp, seconds)
+        return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._names, clearance, on, qp, seconds)
 
 
 def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float = 0.01, until=None):
@@ -349,5 +341,5 @@ def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float 
         if until is not None and until(r):
             break
     out = {key: (value if key == "status" else np.array(value)) for key, value in log.items()}
-    out["names"], out["dt"], out["wall"] = goal.row_names(), dt, time.perf_counter() - t0
+    out["names"], out["dt"], out["wall"] = controller.row_names(goal), dt, time.perf_counter() - t0
     return out

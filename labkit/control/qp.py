@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from math import isfinite
 
 import numpy as np
 from scipy.linalg.lapack import dposv
@@ -89,12 +90,14 @@ class Solution:
 
 def _accept(qp: QP, x, detail: str, t0: float) -> Solution:
     """Optimal if ``x`` is finite and feasible to :data:`FEASIBILITY_TOL`; clipped into the box."""
-    if x is None or not np.isfinite(x).all():
-        return Solution(None, "failed", f"{detail}: no finite solution", time.perf_counter() - t0)
-    x = np.minimum(np.maximum(x, qp.lower), qp.upper)
-    worst = (qp.W @ x - qp.w).max() if len(qp.w) else 0.0  # the box holds after clipping
-    if worst > FEASIBILITY_TOL:
-        return Solution(None, "failed", f"{detail}: rows violated by {worst:.2e}", time.perf_counter() - t0)
+    if x is None:
+        return Solution(None, "failed", f"{detail}: no solution", time.perf_counter() - t0)
+    x = np.minimum(np.maximum(x, qp.lower), qp.upper)  # NaN stays NaN
+    # the box holds after clipping; a NaN anywhere makes `worst` NaN (or the sum NaN when m = 0)
+    worst = (qp.W @ x - qp.w).max() if len(qp.w) else 0.0 * x.sum()
+    if not worst <= FEASIBILITY_TOL:
+        reason = f"rows violated by {worst:.2e}" if np.isfinite(worst) else "no finite solution"
+        return Solution(None, "failed", f"{detail}: {reason}", time.perf_counter() - t0)
     return Solution(x, "optimal", detail, time.perf_counter() - t0)
 
 
@@ -239,7 +242,57 @@ class OsqpQP:
         return _accept(qp, np.array(ext.solution.x), detail, t0)
 
 
-BACKENDS = {"cvxpy": CvxpyQP, "osqp": OsqpQP}
+class DaqpQP:
+    """Eq. (2) on DAQP, a dual active-set solver for small dense QPs (the default backend).
+
+    ``H = A^T A + lam I`` and ``f = A^T b`` (the cost up to a constant, halved), the
+    joint box as DAQP's simple bounds and ``W x <= w`` as its rows, solved from scratch
+    every step (each solve takes a few active-set iterations; DAQP's own time is under
+    1 us, the rest is the Python call). Primal tolerance 1e-9, so that no row is violated
+    by more than that. DAQP exit flags: 1 optimal; -1 infeasible; any other flag
+    (cycling, iteration limit) hands that one QP to the cvxpy backend, as OSQP's stalls
+    do. A NaN in the data is reported as ``"failed"`` by :func:`_accept`.
+    """
+
+    name = "daqp"
+
+    def __init__(self, n: int, k: int, m: int, primal_tol: float = 1e-9, iter_limit: int = 1000):
+        import daqp
+
+        self._daqp, self.shape = daqp.solve, (n, k, m)
+        self._settings = dict(primal_tol=primal_tol, iter_limit=iter_limit)
+        self._upper = np.empty(n + m)  # [upper; w]: the first n entries are DAQP's simple bounds
+        self._lower = np.full(n + m, -1e30)  # [lower; -inf] (DAQP's infinity is 1e30)
+        self._sense = np.zeros(n + m, dtype=np.int32)
+        self._lam, self._lam_eye = 0.0, np.zeros((n, n))
+        self._fallback = None
+
+    def solve(self, qp: QP) -> Solution:
+        """Build H and f, fill the bound vectors and solve."""
+        t0 = time.perf_counter()
+        n, A = self.shape[0], qp.A
+        if qp.lam != self._lam:
+            self._lam, self._lam_eye = qp.lam, qp.lam * np.eye(n)
+        H = A.T @ A
+        H += self._lam_eye
+        upper, lower = self._upper, self._lower
+        upper[:n], upper[n:], lower[:n] = qp.upper, qp.w, qp.lower
+        x, _, flag, info = self._daqp(H, A.T @ qp.b, qp.W, upper, lower, self._sense, **self._settings)
+        if flag == 1:  # DAQP stops only at a point feasible to primal_tol: clip into the box, check finite
+            np.minimum(np.maximum(x, qp.lower, out=x), qp.upper, out=x)
+            if isfinite(sum(x.tolist())):
+                return Solution(x, "optimal", "daqp: optimal", time.perf_counter() - t0)
+            return Solution(None, "failed", "daqp: no finite solution", time.perf_counter() - t0)
+        detail = f"daqp: exit flag {flag} ({info['iterations']} iterations)"
+        if flag == -1:
+            return Solution(None, "infeasible", f"{detail}, infeasible", time.perf_counter() - t0)
+        if self._fallback is None:
+            self._fallback = CvxpyQP(*self.shape)
+        sol = self._fallback.solve(qp)
+        return Solution(sol.x, sol.status, f"{detail}; fallback {sol.detail}", time.perf_counter() - t0)
+
+
+BACKENDS = {"daqp": DaqpQP, "osqp": OsqpQP, "cvxpy": CvxpyQP}
 
 
 def make_backend(name: str, n: int, k: int, m: int):

@@ -150,9 +150,139 @@ def joint_box(arm, q, eta):
 
     Inside the limits this is exactly the intersection of :func:`joint_velocity_rows`
     and :func:`joint_limit_rows`; past a limit the damper's recovery speed is capped at
-    ``qd_max`` so the box is never empty.
+    ``qd_max`` so the box is never empty. Both bounds are ``eta (limit - q)`` clipped to
+    ``[-qd_max, qd_max]`` (continuous joints: infinite limits, so the velocity limits).
     """
-    q = np.asarray(q, dtype=float)  # finite; the infinite limits of continuous joints give +-inf
-    upper = np.minimum(np.maximum(eta * (arm.q_max - q), -arm.qd_max), arm.qd_max)
-    lower = np.maximum(np.minimum(eta * (arm.q_min - q), arm.qd_max), -arm.qd_max)
-    return lower, upper
+    return JointBox(arm, eta)(np.asarray(q, dtype=float).tolist())
+
+
+class JointBox:
+    """:func:`joint_box` of one arm and gain with its constants computed once (the control loop's form):
+    continuous joints keep ``[-qd_max, qd_max]``, the others are clipped in scalar arithmetic."""
+
+    def __init__(self, arm, eta: float):
+        self._eta, self._lo, self._hi = float(eta), -arm.qd_max, arm.qd_max.copy()
+        finite = np.isfinite(arm.q_min) | np.isfinite(arm.q_max)
+        self._limited = [(int(j), float(arm.q_min[j]), float(arm.q_max[j]), float(arm.qd_max[j]))
+                         for j in np.flatnonzero(finite)]
+
+    def __call__(self, q) -> tuple:
+        """``(lower, upper)`` at ``q`` (an array or a list)."""
+        lower, upper, eta = self._lo.copy(), self._hi.copy(), self._eta
+        for j, q_min, q_max, v in self._limited:
+            x = q[j]
+            lower[j] = min(max(eta * (q_min - x), -v), v)
+            upper[j] = min(max(eta * (q_max - x), -v), v)
+        return lower, upper
+
+
+class RowPass:
+    """Eq. (3)-(6) for several robot points against one goal's primitives, in one vectorised pass.
+
+    Point 0 is the end effector (its region faces, keep-out planes and cylinders, safe
+    values as in :func:`region_rows`, :func:`plane_rows`, :func:`cylinder_rows`); points
+    1..k are spheres of radius ``r_k`` around control points on the links: every keep-out
+    plane with safe distance ``d_safe + r_k``, every cylinder with radius ``R + r_k`` cut
+    ``r_k`` above its top (the zone the sphere's centre must stay out of). The region
+    faces bind the end effector only.
+
+    ``__call__(Ph, J)`` takes the stacked kinematics of
+    :meth:`labkit.robot.dh.PointKinematics.stacked`: ``Ph`` (k + 2, 4) the homogeneous
+    positions of the end effector and the k points, then the tool axis as ``[a, 0]``; ``J``
+    (k + 2, 3, n) their Jacobians. It returns ``(W, w, A, b, clearance, on)``: the VFI rows
+    ``W q_dot <= w`` in the order end-effector faces (4), keep-out planes, cylinder sides,
+    cylinder tops, then per control point its keep-out planes, sides and tops; the
+    ``extra`` rows ``A``, ``b`` (below); ``clearance`` as in
+    :class:`~labkit.control.controller.StepResult` (``d - safe`` for planes, ``sqrt(D) - R``
+    for sides, ``d_top - r`` for tops) and ``on`` (eq. 6 switches) per VFI row.
+
+    ``extra`` rows are affine in one stacked row ``s`` (0 the end effector, 1..k the points,
+    k + 1 the axis): ``(s, c, offset, gain)`` gives the row ``c^T J_s`` of ``A`` and
+    ``gain (c . x_s - offset)`` of ``b``, ``x_s`` the point (or axis) ``Ph_s[:3]`` (the task
+    terms of eq. 2).
+
+    How: every row is a linear functional of one stacked row's Jacobian, so all of them are
+    one product ``V @ J`` with ``V`` block-sparse (``-n`` for planes, ``-2 radial`` for
+    cylinder sides, ``c`` for extra rows); every plane distance is one product ``U @ Ph``;
+    with ``Q_c = I - l_c l_c^T`` the radial vectors ``Q_c (p - c_c)`` of every point to every
+    axis are one product ``Ph @ M``.
+
+    >>> from labkit.control.geometry import Plane, Region
+    >>> rows = RowPass(Region([0, 0, 0], [1, 1, 1]), [Plane.horizontal(0.0, "table")], [], [0.05], 0.02, 2.0)
+    >>> Ph = np.array([[0.0, 0, 0.3, 1], [0.0, 0, 0.1, 1], [0.0, 0, -1, 0]])
+    >>> W, w, A, b, clearance, on = rows(Ph, np.array([np.eye(3)] * 3))
+    >>> w.round(3)          # faces (4), table for the end effector, table for the sphere (r 0.05)
+    array([0.96, 0.96, 0.96, 0.96, 0.56, 0.06])
+    >>> clearance.round(3)
+    array([0.48, 0.48, 0.48, 0.48, 0.28, 0.03])
+    """
+
+    def __init__(self, region, keep_out, cylinders, radii, d_safe: float, eta: float, max_approach: float = np.inf,
+                 extra=()):
+        keep_out, cylinders, extra = tuple(keep_out), tuple(cylinders), tuple(extra)
+        r = [0.0] + [float(x) for x in np.asarray(radii, dtype=float).reshape(-1)]  # point 0: the end effector
+        K1, nc = len(r), len(cylinders)
+        S = K1 + 1  # stacked rows: the points, then the axis
+        axes, directions, R2, _, _ = cylinder_stack(cylinders)
+        R = np.sqrt(R2)
+        # The VFI rows in order: (point, kind, primitive)
+        rows = [(0, "face", p) for p in region.lateral_planes()]
+        for k in range(K1):
+            rows += [(k, "plane", p) for p in keep_out] + [(k, "side", c) for c in range(nc)]
+            rows += [(k, "top", c) for c in range(nc)]
+        m, total = len(rows), len(rows) + len(extra)
+        index = {(k, kind, c): i for i, (k, kind, c) in enumerate(rows) if kind in ("side", "top")}
+        V, U = np.zeros((total, S, 3)), np.zeros((total, S, 4))
+        safe, thr, floor = np.zeros(total), np.full(total, np.inf), np.full(total, -np.inf)
+        gain, swap = np.full(total, float(eta)), np.arange(total)
+        for i, (k, kind, prim) in enumerate(rows):
+            if kind in ("face", "plane"):
+                V[i, k], U[i, k] = -prim.normal, [*prim.normal, -prim.offset]
+                safe[i] = d_safe + (r[k] if kind == "plane" else 0.0)
+                if kind == "face":
+                    floor[i] = -max_approach
+            elif kind == "top":  # eq. (5), on while within the radius: D < (R + r)^2
+                top = cylinders[prim].top
+                V[i, k], U[i, k] = -top.normal, [*top.normal, -top.offset]
+                safe[i] = r[k]
+                thr[i], swap[i] = (R[prim] + r[k]) ** 2, index[(k, "side", prim)]
+            else:  # eq. (4): D = |Q (p - c)|^2 filled in per call; on while below the top: d_top < r
+                safe[i] = (R[prim] + r[k]) ** 2
+                thr[i], swap[i] = r[k], index[(k, "top", prim)]
+        for j, (s, c, offset, g) in enumerate(extra):
+            V[m + j, s], U[m + j, s, :3], safe[m + j], gain[m + j] = c, c, offset, g
+        self._V, self._U = V.reshape(total, 3 * S), U.reshape(total, 4 * S)
+        self._safe, self._thr, self._floor, self._gain, self._swap = safe, thr, floor, gain, swap
+        self._m, self._K1, self._nc = m, K1, nc
+        self.n_rows = m
+        # Cylinder sides: the radial vectors of every point to every axis, Ph[:K1] @ M (K1, 3 nc)
+        Q = np.eye(3)[None] - directions[:, :, None] * directions[:, None, :]  # (nc, 3, 3), symmetric
+        self._M = np.vstack([np.hstack([*Q]) if nc else np.zeros((3, 0)),
+                             -np.einsum("cij,cj->ci", Q, axes).reshape(1, -1)])
+        pairs = [(k, c) for k in range(K1) for c in range(nc)]  # the order of radial.ravel() and D
+        self._side_rows = np.array([index[(k, "side", c)] for k, c in pairs], dtype=np.intp)
+        self._side_R = np.array([R[c] + r[k] for k, c in pairs])
+        self._side_V = np.array([index[(k, "side", c)] * 3 * S + 3 * k + e for k, c in pairs for e in range(3)],
+                                dtype=np.intp)
+
+    def __call__(self, Ph, J) -> tuple:
+        """``(W, w, A, b, clearance, on)`` for the stacked kinematics ``Ph``, ``J`` (class docstring)."""
+        m, V = self._m, self._V
+        gap = self._U @ Ph.ravel()  # plane distances (and the extra rows' values); sides below
+        if self._nc:
+            radial = Ph[:self._K1] @ self._M
+            V.put(self._side_V, radial * -2.0)
+            np.square(radial, out=radial)
+            D = radial.reshape(-1, 3).sum(axis=1)
+            gap.put(self._side_rows, D)
+        rows = V @ J.reshape(-1, J.shape[2])
+        on = gap.take(self._swap) < self._thr
+        gap -= self._safe
+        rhs = gap * self._gain
+        rhs *= on
+        np.maximum(rhs, self._floor, out=rhs)
+        rows *= on[:, None]
+        clearance = gap[:m]  # d - safe for planes and tops; a side's is sqrt(D) - R, not D - R^2
+        if self._nc:
+            clearance.put(self._side_rows, np.sqrt(D) - self._side_R)
+        return rows[:m], rhs[:m], rows[m:], rhs[m:], clearance, on[:m]
