@@ -81,7 +81,7 @@ def _split(controller, goal, states) -> dict:
 
     def rows():
         q, kin = nk()
-        return controller.assemble(q, goal, kin)
+        return controller._assemble(q, goal, kin)
 
     return {"step": lambda: controller.step(nq(), goal), "kinematics": lambda: controller.kinematics(nq()),
             "rows": rows, "solve": lambda: controller.solve(nqp())}

@@ -63,7 +63,7 @@ primitives are stacked into arrays once per goal object.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from math import acos, isfinite
 
@@ -132,7 +132,7 @@ class StepResult:
     for planes, ``sqrt(D) - R`` for cylinder sides, ``d_top`` for tops, each less a control
     point's radius; negative means the row's safe value is not met), ``on`` (False for a
     switched-off cylinder row), ``residual = w - W qdot`` (>= 0 when the row holds) and
-    ``active`` (on and tight to 1e-6), these two computed when first read. ``qp`` is the
+    ``active`` (on and tight to 1e-6), these three computed when first read. ``qp`` is the
     step's eq. (2) problem (after a ``"relaxed"`` command its region rows show negative
     residuals); ``seconds`` the solvers' wall time.
     """
@@ -144,10 +144,16 @@ class StepResult:
     down_error: float
     position: np.ndarray
     names: tuple
-    clearance: np.ndarray
     on: np.ndarray
     qp: QP
     seconds: float
+    gaps: tuple = field(default=(), repr=False)  # (RowPass, gap): what `clearance` is computed from
+
+    @cached_property
+    def clearance(self) -> np.ndarray:
+        """Per VFI row: ``d - d_safe`` for planes, ``sqrt(D) - R`` for sides, ``d_top`` for tops (m)."""
+        rows, gap = self.gaps
+        return rows.clearance(gap)
 
     @cached_property
     def residual(self) -> np.ndarray:
@@ -246,6 +252,7 @@ class Controller:
             self._rows = RowPass(goal.region, goal.keep_out, goal.cylinders, [c.radius for c in self.points],
                                  self.d_safe, eta, self.max_approach, extra)
             self._goal, self._names = goal, goal.row_names(self.points)
+            self._solver = self._backend_for(self.arm.n, len(extra), self._rows.n_rows)
         return self._rows
 
     def row_names(self, goal: Goal) -> tuple:
@@ -262,6 +269,10 @@ class Controller:
 
         Returns ``(qp, info)`` with ``info = (task_error, down_error, position, clearance, on)``.
         """
+        qp, x_tilde, down, position, gap, on = self._assemble(q, goal, kinematics)
+        return qp, (x_tilde, down, position, self._rows.clearance(gap), on)
+
+    def _assemble(self, q, goal: Goal, kinematics=None):
         q = np.asarray(q, dtype=float)
         ql = q.tolist()
         if q.shape != (self.arm.n,) or not isfinite(sum(ql)):
@@ -269,12 +280,12 @@ class Controller:
         rows = self._rows_of(goal)
         Ph, J = self._kin.stacked(ql) if kinematics is None else kinematics
         # eq. (3)-(6) for the end effector and every control point, and the cost rows
-        W, w, A, b, clearance, on = rows(Ph, J)
+        W, w, A, b, gap, on = rows(Ph, J)
         if self._limited_list:
             self._limit_rows(ql, A, b)
         lower, upper = self._box(ql)
         x_tilde, down = float(Ph[0, 2]) - goal.height, acos(min(1.0, max(-1.0, -float(Ph[-1, 2]))))
-        return QP(A, b, self.lam, W, w, lower, upper), (x_tilde, down, Ph[0, :3].copy(), clearance, on)
+        return QP(A, b, self.lam, W, w, lower, upper), x_tilde, down, Ph[0, :3].copy(), gap, on
 
     def _limit_rows(self, ql, A, b) -> None:
         """Fill the joint-limit repulsion rows (the last rows of ``A``, ``b``; module docstring) in place."""
@@ -289,11 +300,13 @@ class Controller:
     # ------------------------------------------------------------------ solve
     def solve(self, qp: QP):
         """Solve ``qp`` on this controller's backend (one compiled solver per problem shape)."""
-        shape = (qp.A.shape[1], qp.A.shape[0], qp.W.shape[0])
-        solver = self._solvers.get(shape)
+        return self._backend_for(qp.A.shape[1], qp.A.shape[0], qp.W.shape[0]).solve(qp)
+
+    def _backend_for(self, n: int, k: int, m: int):
+        solver = self._solvers.get((n, k, m))
         if solver is None:
-            solver = self._solvers[shape] = make_backend(self.backend, *shape)
-        return solver.solve(qp)
+            solver = self._solvers[n, k, m] = make_backend(self.backend, n, k, m)
+        return solver
 
     def step(self, q, goal: Goal) -> StepResult:
         """One control step: kinematics, rows, QP; a safe stop on infeasible or failed solves.
@@ -305,8 +318,8 @@ class Controller:
         region rows' ``residual`` is then negative by the relaxation. If even that is
         infeasible: ``q_dot = 0`` with ``"infeasible-safe-stop"`` (or ``"solver-failed"``).
         """
-        qp, (x_tilde, down, p, clearance, on) = self.assemble(q, goal)
-        sol, status, seconds = self.solve(qp), "optimal", 0.0
+        qp, x_tilde, down, p, gap, on = self._assemble(q, goal)
+        sol, status, seconds = self._solver.solve(qp), "optimal", 0.0
         if sol.status != "optimal":
             seconds += sol.seconds
             sol = self.solve(qp.soften(4, RHO_SOFT))  # the region rows come first
@@ -317,7 +330,7 @@ class Controller:
             qdot = np.zeros(self.arm.n)
             status = "infeasible-safe-stop" if sol.status == "infeasible" else "solver-failed"
         seconds += sol.seconds
-        return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._names, clearance, on, qp, seconds)
+        return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._names, on, qp, seconds, (self._rows, gap))
 
 
 def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float = 0.01, until=None):

@@ -161,19 +161,20 @@ class JointBox:
     continuous joints keep ``[-qd_max, qd_max]``, the others are clipped in scalar arithmetic."""
 
     def __init__(self, arm, eta: float):
-        self._eta, self._lo, self._hi = float(eta), -arm.qd_max, arm.qd_max.copy()
+        self._eta, self._n = float(eta), arm.n
+        self._box = (-arm.qd_max).tolist() + arm.qd_max.tolist()  # [lower; upper] of continuous joints
         finite = np.isfinite(arm.q_min) | np.isfinite(arm.q_max)
         self._limited = [(int(j), float(arm.q_min[j]), float(arm.q_max[j]), float(arm.qd_max[j]))
                          for j in np.flatnonzero(finite)]
 
     def __call__(self, q) -> tuple:
         """``(lower, upper)`` at ``q`` (an array or a list)."""
-        lower, upper, eta = self._lo.copy(), self._hi.copy(), self._eta
+        box, eta, n = self._box.copy(), self._eta, self._n
         for j, q_min, q_max, v in self._limited:
             x = q[j]
-            lower[j] = min(max(eta * (q_min - x), -v), v)
-            upper[j] = min(max(eta * (q_max - x), -v), v)
-        return lower, upper
+            box[j], box[n + j] = min(max(eta * (q_min - x), -v), v), min(max(eta * (q_max - x), -v), v)
+        box = np.array(box)
+        return box[:n], box[n:]
 
 
 class RowPass:
@@ -189,12 +190,12 @@ class RowPass:
     ``__call__(Ph, J)`` takes the stacked kinematics of
     :meth:`labkit.robot.dh.PointKinematics.stacked`: ``Ph`` (k + 2, 4) the homogeneous
     positions of the end effector and the k points, then the tool axis as ``[a, 0]``; ``J``
-    (k + 2, 3, n) their Jacobians. It returns ``(W, w, A, b, clearance, on)``: the VFI rows
+    (k + 2, 3, n) their Jacobians. It returns ``(W, w, A, b, gap, on)``: the VFI rows
     ``W q_dot <= w`` in the order end-effector faces (4), keep-out planes, cylinder sides,
     cylinder tops, then per control point its keep-out planes, sides and tops; the
-    ``extra`` rows ``A``, ``b`` (below); ``clearance`` as in
-    :class:`~labkit.control.controller.StepResult` (``d - safe`` for planes, ``sqrt(D) - R``
-    for sides, ``d_top - r`` for tops) and ``on`` (eq. 6 switches) per VFI row.
+    ``extra`` rows ``A``, ``b`` (below); per VFI row its ``gap``, the distance less its safe
+    value (``D - R^2`` for sides; :meth:`clearance` turns it into the clearance of
+    :class:`~labkit.control.controller.StepResult`) and ``on`` (the eq. 6 switches).
 
     ``extra`` rows are affine in one stacked row ``s`` (0 the end effector, 1..k the points,
     k + 1 the axis): ``(s, c, offset, gain)`` gives the row ``c^T J_s`` of ``A`` and
@@ -203,17 +204,18 @@ class RowPass:
 
     How: every row is a linear functional of one stacked row's Jacobian, so all of them are
     one product ``V @ J`` with ``V`` block-sparse (``-n`` for planes, ``-2 radial`` for
-    cylinder sides, ``c`` for extra rows); every plane distance is one product ``U @ Ph``;
-    with ``Q_c = I - l_c l_c^T`` the radial vectors ``Q_c (p - c_c)`` of every point to every
-    axis are one product ``Ph @ M``.
+    cylinder sides, ``c`` for extra rows). Every plane distance less its safe value, and,
+    with ``Q_c = I - l_c l_c^T``, every radial vector ``Q_c (p - c_c)`` of every point to
+    every axis (and twice it, negated, for ``V``), is affine in the stacked ``Ph``: all of
+    them are one product ``Ph @ B``. The squared radial vectors summed in threes give D.
 
     >>> from labkit.control.geometry import Plane, Region
     >>> rows = RowPass(Region([0, 0, 0], [1, 1, 1]), [Plane.horizontal(0.0, "table")], [], [0.05], 0.02, 2.0)
     >>> Ph = np.array([[0.0, 0, 0.3, 1], [0.0, 0, 0.1, 1], [0.0, 0, -1, 0]])
-    >>> W, w, A, b, clearance, on = rows(Ph, np.array([np.eye(3)] * 3))
+    >>> W, w, A, b, gap, on = rows(Ph, np.array([np.eye(3)] * 3))
     >>> w.round(3)          # faces (4), table for the end effector, table for the sphere (r 0.05)
     array([0.96, 0.96, 0.96, 0.96, 0.56, 0.06])
-    >>> clearance.round(3)
+    >>> rows.clearance(gap).round(3)
     array([0.48, 0.48, 0.48, 0.48, 0.28, 0.03])
     """
 
@@ -221,7 +223,7 @@ class RowPass:
                  extra=()):
         keep_out, cylinders, extra = tuple(keep_out), tuple(cylinders), tuple(extra)
         r = [0.0] + [float(x) for x in np.asarray(radii, dtype=float).reshape(-1)]  # point 0: the end effector
-        K1, nc = len(r), len(cylinders)
+        K1, nc, eta = len(r), len(cylinders), float(eta)
         S = K1 + 1  # stacked rows: the points, then the axis
         axes, directions, R2, _, _ = cylinder_stack(cylinders)
         R = np.sqrt(R2)
@@ -232,34 +234,40 @@ class RowPass:
             rows += [(k, "top", c) for c in range(nc)]
         m, total = len(rows), len(rows) + len(extra)
         index = {(k, kind, c): i for i, (k, kind, c) in enumerate(rows) if kind in ("side", "top")}
-        V, U = np.zeros((total, S, 3)), np.zeros((total, S, 4))
-        safe, thr, floor = np.zeros(total), np.full(total, np.inf), np.full(total, -np.inf)
-        gain, swap = np.full(total, float(eta)), np.arange(total)
+        pairs = [(k, c) for k in range(K1) for c in range(nc)]  # the order of the radial vectors and of D
+        X = 3 * len(pairs)
+        # B: columns [gap (total) | radial (X) | -2 radial (X)], rows the stacked Ph (S blocks of 4).
+        # A gap is the row's value less its safe value: d - safe for planes and tops, -(R + r)^2 for
+        # sides (D is added per call), (c . x - offset) gain / eta for extra rows.
+        B = np.zeros((S, 4, total + 2 * X))
+        V = np.zeros((total, S, 3))
+        thr, floor, swap = np.full(total, np.inf), np.full(total, -np.inf), np.arange(total)
         for i, (k, kind, prim) in enumerate(rows):
             if kind in ("face", "plane"):
-                V[i, k], U[i, k] = -prim.normal, [*prim.normal, -prim.offset]
-                safe[i] = d_safe + (r[k] if kind == "plane" else 0.0)
+                safe = d_safe + (r[k] if kind == "plane" else 0.0)
+                V[i, k], B[k, :, i] = -prim.normal, [*prim.normal, -prim.offset - safe]
                 if kind == "face":
                     floor[i] = -max_approach
-            elif kind == "top":  # eq. (5), on while within the radius: D < (R + r)^2
+            elif kind == "top":  # eq. (5), on while within the radius: D < (R + r)^2, i.e. the side's gap < 0
                 top = cylinders[prim].top
-                V[i, k], U[i, k] = -top.normal, [*top.normal, -top.offset]
-                safe[i] = r[k]
-                thr[i], swap[i] = (R[prim] + r[k]) ** 2, index[(k, "side", prim)]
-            else:  # eq. (4): D = |Q (p - c)|^2 filled in per call; on while below the top: d_top < r
-                safe[i] = (R[prim] + r[k]) ** 2
-                thr[i], swap[i] = r[k], index[(k, "top", prim)]
-        for j, (s, c, offset, g) in enumerate(extra):
-            V[m + j, s], U[m + j, s, :3], safe[m + j], gain[m + j] = c, c, offset, g
-        self._V, self._U = V.reshape(total, 3 * S), U.reshape(total, 4 * S)
-        self._safe, self._thr, self._floor, self._gain, self._swap = safe, thr, floor, gain, swap
-        self._m, self._K1, self._nc = m, K1, nc
-        self.n_rows = m
-        # Cylinder sides: the radial vectors of every point to every axis, Ph[:K1] @ M (K1, 3 nc)
+                V[i, k], B[k, :, i] = -top.normal, [*top.normal, -top.offset - r[k]]
+                thr[i], swap[i] = 0.0, index[(k, "side", prim)]
+            else:  # eq. (4), on while below the top: d_top < r, i.e. the top's gap < 0
+                B[k, 3, i] = -(R[prim] + r[k]) ** 2
+                thr[i], swap[i] = 0.0, index[(k, "top", prim)]
+        for j, (s, c, offset, gain) in enumerate(extra):
+            V[m + j, s] = c
+            B[s, :3, m + j], B[0, 3, m + j] = np.multiply(c, gain / eta), -offset * gain / eta
         Q = np.eye(3)[None] - directions[:, :, None] * directions[:, None, :]  # (nc, 3, 3), symmetric
-        self._M = np.vstack([np.hstack([*Q]) if nc else np.zeros((3, 0)),
-                             -np.einsum("cij,cj->ci", Q, axes).reshape(1, -1)])
-        pairs = [(k, c) for k in range(K1) for c in range(nc)]  # the order of radial.ravel() and D
+        for n_pair, (k, c) in enumerate(pairs):
+            col = total + 3 * n_pair
+            B[k, :3, col:col + 3], B[k, 3, col:col + 3] = Q[c], -Q[c] @ axes[c]
+            B[k, :, col + X:col + X + 3] = -2.0 * B[k, :, col:col + 3]
+        self._B, self._V = B.reshape(4 * S, -1), V.reshape(total, 3 * S)
+        self._thr, self._floor, self._swap, self._eta = thr, floor, swap, eta
+        self._m, self._total, self._X = m, total, X
+        self.n_rows = m
+        self._sum = np.kron(np.eye(len(pairs)), np.ones((3, 1)))  # (X, pairs): sums of threes
         self._side_rows = np.array([index[(k, "side", c)] for k, c in pairs], dtype=np.intp)
         self._side_R = np.array([R[c] + r[k] for k, c in pairs])
         self._side_V = np.array([index[(k, "side", c)] * 3 * S + 3 * k + e for k, c in pairs for e in range(3)],
@@ -267,22 +275,26 @@ class RowPass:
 
     def __call__(self, Ph, J) -> tuple:
         """``(W, w, A, b, clearance, on)`` for the stacked kinematics ``Ph``, ``J`` (class docstring)."""
-        m, V = self._m, self._V
-        gap = self._U @ Ph.ravel()  # plane distances (and the extra rows' values); sides below
-        if self._nc:
-            radial = Ph[:self._K1] @ self._M
-            V.put(self._side_V, radial * -2.0)
-            np.square(radial, out=radial)
-            D = radial.reshape(-1, 3).sum(axis=1)
-            gap.put(self._side_rows, D)
+        m, total, X, V = self._m, self._total, self._X, self._V
+        big = Ph.ravel() @ self._B
+        gap = big[:total]
+        if X:
+            V.put(self._side_V, big[total + X:])
+            radial = big[total:total + X]
+            D = (radial * radial) @ self._sum
+            gap.put(self._side_rows, gap.take(self._side_rows) + D)
         rows = V @ J.reshape(-1, J.shape[2])
         on = gap.take(self._swap) < self._thr
-        gap -= self._safe
-        rhs = gap * self._gain
+        rhs = gap * self._eta
         rhs *= on
         np.maximum(rhs, self._floor, out=rhs)
         rows *= on[:, None]
-        clearance = gap[:m]  # d - safe for planes and tops; a side's is sqrt(D) - R, not D - R^2
-        if self._nc:
-            clearance.put(self._side_rows, np.sqrt(D) - self._side_R)
-        return rows[:m], rhs[:m], rows[m:], rhs[m:], clearance, on[:m]
+        return rows[:m], rhs[:m], rows[m:], rhs[m:], gap[:m], on[:m]
+
+    def clearance(self, gap) -> np.ndarray:
+        """The clearances (m) of the VFI rows from the ``gap`` that :meth:`__call__` returns: the
+        same ``d - safe`` for planes and tops, ``sqrt(D) - R`` for sides (the gap holds ``D - R^2``)."""
+        out = np.array(gap, dtype=float)
+        sides = self._side_rows
+        out.put(sides, np.sqrt(out.take(sides) + self._side_R**2) - self._side_R)
+        return out

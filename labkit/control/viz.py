@@ -45,11 +45,13 @@ def jaco_goal(height: float = 0.12) -> Goal:
     return Goal(Region([-0.05, -0.42, 0.1], [0.14, 0.14, 0.2], name="target"), height, keep_out, cylinders)
 
 
-def planar_run(eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, duration: float = 4.0,
-               backend: str = "osqp") -> dict:
-    """A closed-loop run of the planar arm to :func:`planar_goal` (kinematic, dt = 10 ms)."""
-    ctl = Controller(planar(), eta=eta, lam=lam, d_safe=d_safe, point_down=False, max_approach=0.3,
-                     backend=backend)
+def planar_run(eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, duration: float = 6.0,
+               backend: str = "daqp", links: bool = True) -> dict:
+    """A closed-loop run of the planar arm to :func:`planar_goal` (kinematic, dt = 10 ms); with
+    ``links`` its control points keep every link out of the cylinder, not only the end effector."""
+    arm = planar()
+    ctl = Controller(arm, eta=eta, lam=lam, d_safe=d_safe, point_down=False, max_approach=0.3,
+                     backend=backend, points=arm.points if links else ())
     return simulate(ctl, PLANAR_Q0, planar_goal(), duration, dt=0.01)
 
 
@@ -103,8 +105,29 @@ def draw_planar_scene(ax, arm, q, goal: Goal, distances: bool = True):
     return ax
 
 
+def _row_groups(names) -> tuple:
+    """The end effector's rows one by one, and the control points' rows merged per primitive.
+
+    A control point's row is named ``point:row`` after an end-effector row; the merged
+    row ``links:row`` is the closest point (clearance) and active when any point's is.
+    Returns ``(labels, columns)``.
+    """
+    names = list(names)
+    own = set(names)
+    merged = {}
+    for j, name in enumerate(names):
+        rest = name.partition(":")[2]
+        if rest in own:
+            merged.setdefault(rest, []).append(j)
+    point_rows = {j for cols in merged.values() for j in cols}
+    labels = [n for j, n in enumerate(names) if j not in point_rows] + [f"links:{rest}" for rest in merged]
+    columns = [[j] for j in range(len(names)) if j not in point_rows] + list(merged.values())
+    return labels, columns
+
+
 def plot_response(log: dict, eta: float, title: str = "", show_down: bool = True):
-    """Task error, clearances of the switched-on rows, and active rows over time (3 panels)."""
+    """Task error, clearances of the switched-on rows, and active rows over time (3 panels); the
+    control points' rows are merged per primitive (``links:table``: the closest point)."""
     t = log["t"]
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), sharex=True)
     ax = axes[0]
@@ -116,18 +139,21 @@ def plot_response(log: dict, eta: float, title: str = "", show_down: bool = True
     ax.set(ylabel="task error")
     ax.legend(fontsize=8, loc="upper right")
     ax = axes[1]
-    clearance = np.where(log["on"], log["clearance"], np.nan)
-    for j, name in enumerate(log["names"]):
+    names, columns = _row_groups(log["names"])
+    clearance = np.where(log["on"], log["clearance"], np.inf)
+    clearance = np.stack([clearance[:, cols].min(axis=1) for cols in columns], axis=1)
+    clearance[~np.isfinite(clearance)] = np.nan
+    for j, name in enumerate(names):
         if np.any(np.isfinite(clearance[:, j])):
             ax.plot(t, clearance[:, j], label=name, lw=1.2)
     ax.axhline(0, color="k", lw=0.8)
     ax.set(ylabel="clearance (m)\n(d - d_safe, sqrt(D) - R)", ylim=(-0.5, 1.0))
     ax.legend(fontsize=7, ncol=3, loc="upper right")
     ax = axes[2]
-    active = log["active"].astype(float)
+    active = np.stack([log["active"][:, cols].any(axis=1) for cols in columns], axis=1).astype(float)
     ax.imshow(active.T, aspect="auto", interpolation="nearest", cmap="Greys",
-              extent=(t[0], t[-1] + log["dt"], len(log["names"]) - 0.5, -0.5))
-    ax.set_yticks(range(len(log["names"])), log["names"], fontsize=7)
+              extent=(t[0], t[-1] + log["dt"], len(names) - 0.5, -0.5))
+    ax.set_yticks(range(len(names)), names, fontsize=7)
     ax.set(xlabel="t (s)", ylabel="active rows")
     if title:
         fig.suptitle(title)
@@ -268,7 +294,7 @@ def fig_planar_path():
         pts = arm.frames(q)[:, [0, 2], 3]
         ax.plot(pts[:, 0], pts[:, 1], "-", color="0.6", lw=1)
     ax.plot(log["position"][:, 0], log["position"][:, 2], color="tab:blue", lw=2, label="end effector")
-    ax.set_title("the end effector goes over the object (top row) and into the region")
+    ax.set_title("over the object and into the region; the links' points keep the arm out of it", fontsize=10)
     return fig
 
 

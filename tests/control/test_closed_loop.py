@@ -10,6 +10,7 @@ and stalls there, feasibly but short of the height (test_joint_limit_repulsion_.
 A second test starts low behind an object, so the hand must slide around its cylinder.
 """
 import numpy as np
+import pytest
 
 from labkit.control import Controller, simulate
 
@@ -38,19 +39,26 @@ def start_pose(paper, goal, rng, ctl):
             return q0
 
 
-def test_fifty_random_start_poses_reach_random_regions_safely(paper):
+@pytest.mark.parametrize("with_points", [False, True])
+def test_fifty_random_start_poses_reach_random_regions_safely(paper, with_points):
     rng = np.random.default_rng(2024)
-    ctl = Controller(paper.arm, eta=ETA, lam=0.01, d_safe=0.02)
     arm, names = paper.arm, paper.scene.location_names
-    times, worst_keep_out, worst_envelope = [], 0.0, 0.0
+    probe = Controller(arm, eta=ETA, lam=0.01, d_safe=0.02)
+    ctl = Controller(arm, eta=ETA, lam=0.01, d_safe=0.02, points=arm.points if with_points else ())
+    times, worst_keep_out, worst_envelope, worst_points = [], 0.0, 0.0, 0.0
     closest, active_runs = np.inf, 0
     for trial in range(50):
         # Some heights lie below the table's margin (d_safe): then the table row must stop the hand.
         goal = paper.goal(names[rng.integers(len(names))], paper.top + rng.uniform(-0.03, 0.20))
         done = reached(goal, paper.top + 0.02)
-        q0 = start_pose(paper, goal, rng, ctl)
+        q0 = start_pose(paper, goal, rng, probe)
         log = simulate(ctl, q0, goal, T, dt=DT, until=done)
         q, qdot, c = log["q"], log["qdot"], log["clearance"]
+        nk, nc = len(goal.keep_out), len(goal.cylinders)
+        for p in range(len(ctl.points)):  # each control point's block: planes, sides, tops
+            block = c[:, 4 + (nk + 2 * nc) * (p + 1):][:, :nk + 2 * nc]
+            zones = np.maximum(block[:, nk:nk + nc], block[:, nk + nc:])
+            worst_points = max(worst_points, -block[:, :nk].min(), -zones.min() if nc else 0.0)
         # Joint position and velocity limits hold at every step.
         assert np.all(q >= arm.q_min - 1e-9) and np.all(q <= arm.q_max + 1e-9)
         assert np.all(np.abs(qdot) <= arm.qd_max + 1e-9)
@@ -58,7 +66,7 @@ def test_fifty_random_start_poses_reach_random_regions_safely(paper):
         # Keep-out rows: planes, and each cylinder's forbidden zone (side and top both violated).
         n_planes, k = 4 + len(goal.keep_out), len(goal.cylinders)
         planes = c[:, 4:n_planes]
-        zones = np.maximum(c[:, n_planes:n_planes + k], c[:, n_planes + k:])
+        zones = np.maximum(c[:, n_planes:n_planes + k], c[:, n_planes + k:n_planes + 2 * k])
         worst_keep_out = max(worst_keep_out, -planes.min(), -zones.min() if k else 0.0)
         closest = min(closest, planes.min(), zones.min() if k else np.inf)
         active_runs += bool(log["active"][:, 4:].any())
@@ -70,9 +78,11 @@ def test_fifty_random_start_poses_reach_random_regions_safely(paper):
             f"trial {trial}: {goal.region.name} not reached in {T} s (stopped at q = {q[-1].round(3)})"
         times.append(log["t"][-1] + DT)
     assert worst_keep_out <= 1e-3, worst_keep_out
+    assert worst_points <= 1e-3, worst_points
     assert worst_envelope <= 1e-4, worst_envelope
     assert len(times) == 50 and max(times) <= T
-    print(f"\nreached {len(times)}/50, median {np.median(times):.2f} s, max {max(times):.2f} s; "
+    print(f"\n{len(ctl.points)} control points: reached {len(times)}/50, median {np.median(times):.2f} s, "
+          f"max {max(times):.2f} s; worst control-point violation {worst_points * 1e3:.3f} mm; "
           f"worst keep-out violation {worst_keep_out * 1e3:.3f} mm "
           f"(closest {closest * 1e3:.2f} mm, keep-out rows active in {active_runs} runs); "
           f"worst envelope excess {worst_envelope:.2e} m")
@@ -117,3 +127,61 @@ def test_joint_limit_repulsion_keeps_the_elbow_out_of_its_limit_near_the_base(pa
         assert (len(log["t"]) < T / DT) == reaches, w_limit
         if not reaches:
             assert np.isclose(log["q"][-1, 2], paper.arm.q_min[2], atol=0.02)  # stalled at the J3 limit
+
+
+def link_zone_clearance(arm, q, cylinder, samples=201):
+    """How far every link (a line, sampled) is outside the cylinder's forbidden zone (m; < 0 inside).
+
+    Brute force on the link geometry, independent of the controller's rows: the zone is
+    "within the radius and below the top", so a point is out by max(radial - R, z - top)."""
+    s = np.linspace(0.0, 1.0, samples)[:, None]
+    origins = arm.frames(q)[:, :3, 3]
+    worst = np.inf
+    for i in range(arm.n):
+        line = origins[i] + s * (origins[i + 1] - origins[i])
+        radial = np.hypot(*(line[:, :2] - cylinder.axis.point[:2]).T)
+        worst = min(worst, np.maximum(radial - cylinder.radius, line[:, 2] - cylinder.top.offset).min())
+    return worst
+
+
+def test_planar_links_stay_out_of_the_cylinder_with_their_points():
+    """Notebook 06's planar run: the end effector alone is kept out of the object's zone, but a link
+    sweeps through it; with the arm's control points no link enters it, and the region is reached."""
+    from labkit.control import viz
+    from labkit.robot import planar
+
+    arm, goal, cylinder = planar(), viz.planar_goal(), viz.PLANAR_CYLINDER
+    assert link_zone_clearance(arm, viz.PLANAR_Q0, cylinder) > 0.1  # a safe start, links included
+    worst = {}
+    for links in (False, True):
+        log = viz.planar_run(links=links)
+        worst[links] = min(link_zone_clearance(arm, q, cylinder) for q in log["q"])
+        end = log["position"][-1]
+        assert goal.region.contains(end) and abs(log["task_error"][-1]) < 0.005, links
+        n_planes, k = 4 + len(goal.keep_out), len(goal.cylinders)
+        ee_zone = np.maximum(log["clearance"][:, n_planes:n_planes + k], log["clearance"][:, n_planes + k:n_planes + 2 * k])
+        assert ee_zone.min() >= -1e-3  # the end effector's own rows hold either way
+    print(f"\nplanar arm, closest link to the cylinder's zone: end effector only {worst[False] * 1e3:+.1f} mm, "
+          f"with {len(arm.points)} link points {worst[True] * 1e3:+.1f} mm")
+    assert worst[False] < -0.01 and worst[True] >= -1e-3
+
+
+def test_the_elbow_stays_off_the_back_wall(paper):
+    """From the trial-24 start above (hand over the base towards the pen region) the end-effector-only
+    controller swings the elbow into the back wall; with the JACO's control points every sphere stays
+    clear (brute force: sphere centres against the planes) and the region is still reached."""
+    arm = paper.arm
+    q0 = np.radians([214.7, 179.7, 40.8, 204.6, -54.3, 56.7])
+    goal = paper.goal("pen", paper.top - 0.002)
+    done = reached(goal, paper.top + 0.02)
+    radii = np.array([c.radius for c in arm.points])
+    worst = {}
+    for points in ((), arm.points):
+        log = simulate(Controller(arm, eta=ETA, points=points), q0, goal, T, dt=DT, until=done)
+        assert len(log["t"]) < T / DT, f"{len(points)} points: not reached"
+        centres = np.array([arm.point_positions(q) for q in log["q"]])  # (steps, points, 3)
+        worst[len(points)] = {plane.name: float((centres @ plane.normal - plane.offset - 0.02 - radii).min())
+                              for plane in goal.keep_out}
+    print(f"\nclosest sphere to each keep-out plane (m, less d_safe): end effector only {worst[0]}, "
+          f"with the points {worst[len(arm.points)]}")
+    assert worst[0]["back"] < -0.05 and min(worst[len(arm.points)].values()) >= -1e-3

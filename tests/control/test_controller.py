@@ -1,12 +1,12 @@
-"""Eq. (2): the two backends agree, rows hold, and failures give a safe, readable command."""
+"""Eq. (2): the three backends agree, rows hold, failures give a safe, readable command; control points."""
 import numpy as np
 import pytest
 
 from labkit.control import Controller, Goal, Plane, Region, solve_eq2
 from labkit.control import qp as qpmod
-from labkit.control.qp import QP, CvxpyQP, OsqpQP
+from labkit.control.qp import QP, CvxpyQP, DaqpQP, OsqpQP
 from labkit.errors import ControlError
-
+from labkit.robot.dh import ControlPoint
 
 
 def random_states(paper, count, seed):
@@ -57,11 +57,12 @@ def test_deliberately_infeasible_rows_give_a_safe_stop(paper):
     # inside both margins, so one row demands moving up and the other moving down.
     squeeze = (Plane.horizontal(z - 0.01, "floor"), Plane([0, 0, -1.0], -(z + 0.01), "ceiling"))
     goal = Goal(Region(pose[:3, 3], [0.3, 0.3, 0.3]), z, squeeze)
-    for backend in ("osqp", "cvxpy"):
-        r = Controller(paper.arm, d_safe=0.05, backend=backend).step(paper.q_ready, goal)
-        assert r.status == "infeasible-safe-stop" and not r.ok, (backend, r.detail)
-        assert np.array_equal(r.qdot, np.zeros(6))
-        assert "infeasible" in r.detail
+    for backend in ("daqp", "osqp", "cvxpy"):
+        for points in ((), paper.arm.points):
+            r = Controller(paper.arm, d_safe=0.05, backend=backend, points=points).step(paper.q_ready, goal)
+            assert r.status == "infeasible-safe-stop" and not r.ok, (backend, r.detail)
+            assert np.array_equal(r.qdot, np.zeros(6))
+            assert "infeasible" in r.detail
     del ctl
 
 
@@ -96,9 +97,89 @@ def test_osqp_stall_falls_back_and_nan_is_reported_not_returned():
 
 def test_relaxation_keeps_moving_when_the_region_demand_is_too_fast(paper):
     # A far region and a huge approach cap: eq. (2) is infeasible under the velocity limits.
-    ctl = Controller(paper.arm, eta=10.0, max_approach=5.0)
-    r = ctl.step(paper.q_ready, paper.goal("cool", paper.top + 0.1))
-    assert r.status == "relaxed" and r.ok and np.any(r.qdot != 0)
+    goal, commands = paper.goal("cool", paper.top + 0.1), {}
+    for backend in ("daqp", "osqp", "cvxpy"):
+        r = Controller(paper.arm, eta=10.0, max_approach=5.0, backend=backend).step(paper.q_ready, goal)
+        assert r.status == "relaxed" and r.ok and np.any(r.qdot != 0), backend
+        assert np.all(r.residual[4:] >= -1e-6)  # only the region rows are softened
+        commands[backend] = r.qdot
+    assert np.abs(commands["daqp"] - commands["cvxpy"]).max() <= 1e-4
+    assert np.abs(commands["osqp"] - commands["cvxpy"]).max() <= 1e-4
+
+
+def test_daqp_failure_falls_back_and_nan_is_reported_not_returned():
+    rng = np.random.default_rng(0)
+    W = rng.normal(size=(30, 6))
+    qp = QP(rng.normal(size=(4, 6)), 5 * rng.normal(size=4), 1e-3, W, W @ rng.uniform(-0.5, 0.5, 6) + 0.01,
+            -np.ones(6), np.ones(6))
+    sol = DaqpQP(6, 4, 30, iter_limit=1).solve(qp)  # the active set cannot be found in one iteration
+    assert sol.status == "optimal" and "fallback" in sol.detail and qp.violation(sol.x) <= 1e-6
+    exact = DaqpQP(6, 4, 30).solve(qp)
+    assert exact.detail == "daqp: optimal" and np.abs(sol.x - exact.x).max() <= 1e-6
+    bad = QP(qp.A, qp.b * np.nan, 1e-3, W, qp.w, -np.ones(6), np.ones(6))
+    sol = DaqpQP(6, 4, 30).solve(bad)
+    assert sol.x is None and sol.status == "failed" and "finite" in sol.detail
+
+
+def random_goals(paper, rng):
+    names = paper.scene.location_names
+    return paper.goal(names[rng.integers(len(names))], paper.top + rng.uniform(0.05, 0.3))
+
+
+@pytest.mark.parametrize("with_points", [False, True])
+def test_daqp_agrees_with_cvxpy_on_1000_random_states(paper, with_points):
+    """Whole steps (status and command) on 1000 random states, with and without the arm's points."""
+    points = paper.arm.points if with_points else ()
+    fast, exact = Controller(paper.arm, points=points), Controller(paper.arm, backend="cvxpy", points=points)
+    rng = np.random.default_rng(13)
+    worst_dx, worst_row, statuses, active = 0.0, 0.0, {}, 0
+    for _ in range(1000):
+        q, goal = paper.q_ready + rng.uniform(-1.0, 1.0, 6), random_goals(paper, rng)
+        a, b = fast.step(q, goal), exact.step(q, goal)
+        assert a.status == b.status, (a.detail, b.detail)
+        statuses[a.status] = statuses.get(a.status, 0) + 1
+        worst_dx = max(worst_dx, np.abs(a.qdot - b.qdot).max())
+        if a.status == "optimal":
+            worst_row = max(worst_row, a.qp.violation(a.qdot))
+            active += bool(a.active.any())
+    print(f"\n{len(points)} points: statuses {statuses}; max |qdot_daqp - qdot_cvxpy| = {worst_dx:.1e} rad/s; "
+          f"max row violation {worst_row:.1e}; {active} optimal steps with an active row")
+    assert worst_dx <= 1e-4 and worst_row <= 1e-6
+    assert statuses["optimal"] >= 800 and statuses.get("relaxed", 0) >= 20 and active >= 300
+
+
+def test_control_point_rows_are_named_and_measure_the_spheres(paper):
+    """Each point row against an independent distance: sphere centre to plane / axis / top, less the radius."""
+    arm, d_safe = paper.arm, 0.02
+    ctl = Controller(arm, d_safe=d_safe, points=arm.points)
+    goal = paper.goal("heat", paper.top + 0.1)
+    own = len(goal.keep_out) + 2 * len(goal.cylinders)  # a point's rows: planes, sides, tops
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q = paper.q_ready + rng.uniform(-0.8, 0.8, 6)
+        r = ctl.step(q, goal)
+        names = dict(zip(r.names, zip(r.clearance, r.on)))
+        assert len(r.names) == len(r.clearance) == len(r.qp.w) == 4 + own * (1 + len(arm.points))
+        for point, centre in zip(arm.points, arm.point_positions(q)):
+            for plane in goal.keep_out:
+                assert names[f"{point.name}:{plane.name}"][0] == pytest.approx(
+                    plane.distance(centre) - d_safe - point.radius, abs=1e-12)
+            for cyl in goal.cylinders:
+                radial = np.hypot(*(centre[:2] - cyl.axis.point[:2]))  # vertical axes
+                side, side_on = names[f"{point.name}:{cyl.name}:side"]
+                top, top_on = names[f"{point.name}:{cyl.name}:top"]
+                assert side == pytest.approx(radial - cyl.radius - point.radius, abs=1e-12)
+                assert top == pytest.approx(cyl.top.distance(centre) - point.radius, abs=1e-12)
+                assert side_on == (top < 0) and top_on == (side < 0)
+    assert "elbow:table" in r.names and "wrist:salad:side" in r.names and "hand:pen:top" in r.names
+    assert r.names[:4 + own] == goal.row_names()  # the end effector's rows first, as without points
+
+
+def test_bad_control_points_raise_control_error(paper):
+    with pytest.raises(ControlError, match="link 9"):
+        Controller(paper.arm, points=[ControlPoint("x", 9)])
+    with pytest.raises(ControlError, match="ControlPoint"):
+        Controller(paper.arm, points=["elbow"])
 
 
 def test_bad_inputs_raise_control_error(paper):

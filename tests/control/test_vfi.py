@@ -88,3 +88,42 @@ def test_damper_stops_at_the_limit():
     q[np.isinf(q)] = 0.0
     lower, upper = joint_box(arm, q, eta=1.0)
     assert upper[1] == 0.0 and upper[2] == 0.0 and lower[1] < 0
+
+
+def test_row_pass_equals_the_row_builders_point_by_point():
+    """The vectorised pass against region_rows / plane_rows / cylinder_rows applied to each point,
+    with the primitives inflated by the point's radius (planes moved out, cylinders widened and raised)."""
+    from labkit.control import Line
+    from labkit.control.vfi import RowPass
+
+    rng = np.random.default_rng(1)
+    region = Region([0.3, 0.1, 0.5], [0.2, 0.3, 0.2])
+    keep = [Plane.horizontal(0.2, "table"), Plane([0, 1.0, 0], -0.5, "wall")]
+    cylinders = [Cylinder.vertical([0.4, 0.0], 0.07, 0.35, "a"), Cylinder.vertical([0.0, 0.3], 0.05, 0.4, "b"),
+                 Cylinder(Line([0, 0, 0], [0.3, 0.1, 1.0]), 0.04, Plane([0.1, 0, 1.0], 0.5), "tilted")]
+    radii = [0.05, 0.03, 0.08]
+    # extra rows: the end effector's height (gain 2) and two rows on the axis (stacked row 4), one with an offset
+    extra = [(0, np.array([0, 0, 1.0]), 0.45, 2.0), (4, np.array([1.0, 0, 0]), 0.0, 3.0),
+             (4, np.array([0, 0, 0.5]), -0.5, 2.0)]
+    rows = RowPass(region, keep, cylinders, radii, 0.02, 2.0, 0.15, extra)
+    worst, switched = 0.0, 0
+    for _ in range(300):
+        P = rng.uniform([-0.2, -0.3, 0.0], [0.6, 0.5, 0.7], (4, 3))
+        J = rng.normal(size=(5, 3, 6))
+        a = rng.normal(size=3)
+        a /= np.linalg.norm(a)
+        W, w, A, b, gap, on = rows(np.vstack([np.hstack([P, np.ones((4, 1))]), [*a, 0.0]]), J)
+        blocks = [region_rows(P[0], J[0], region, 0.02, 2.0, 0.15)]
+        for k, r in enumerate([0.0] + radii):
+            blocks.append(plane_rows(P[k], J[k], [Plane(p.normal, p.offset + r) for p in keep], 0.02, 2.0))
+            inflated = [Cylinder(c.axis, c.radius + r, Plane(c.top.normal, c.top.offset + r), c.name) for c in cylinders]
+            blocks.append(cylinder_rows(P[k], J[k], inflated, 2.0))
+        W_ref, w_ref = np.vstack([x for x, _ in blocks]), np.concatenate([y for _, y in blocks])
+        A_ref = np.array([J[0, 2], J[4, 0], 0.5 * J[4, 2]])
+        b_ref = np.array([2.0 * (P[0, 2] - 0.45), 3.0 * a[0], 2.0 * (0.5 * a[2] + 0.5)])
+        worst = max(worst, np.abs(W - W_ref).max(), np.abs(w - w_ref).max(), np.abs(A - A_ref).max(),
+                    np.abs(b - b_ref).max())
+        is_plane = np.array([True] * 4 + ([True] * len(keep) + [False] * 2 * len(cylinders)) * (1 + len(radii)))
+        assert np.array_equal(on, is_plane | np.any(W_ref != 0, axis=1))  # a cylinder row is on where it binds
+        switched += int((~on).sum())
+    assert worst <= 1e-12 and switched > 1000

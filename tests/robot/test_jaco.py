@@ -92,3 +92,63 @@ def test_limits_in_degrees():
     assert np.allclose(np.degrees(arm.q_max[1:3]), [313, 341])
     assert np.all(np.isinf(arm.q_min[[0, 3, 4, 5]]))
     assert np.allclose(np.degrees(arm.qd_max), [36, 36, 36, 48, 48, 48])
+
+
+def _rims(shape, m=48):
+    """Both end circles of a cylinder shape of labkit.sim.urdf, in its link's coordinates (2m, 3)."""
+    radius, length = shape.size
+    phi = np.linspace(0, 2 * np.pi, m, endpoint=False)
+    circle = np.stack([radius * np.cos(phi), radius * np.sin(phi), np.zeros(m)], axis=1)
+    local = np.vstack([circle + [0, 0, -length / 2], circle + [0, 0, length / 2]])
+    return local @ shape.pose[:3, :3].T + shape.pose[:3, 3]
+
+
+def _link_geometry(q):
+    """World points of every moving collision cylinder of the arm (segments, hand body, palm): their rims."""
+    from labkit.sim.urdf import link_shapes
+
+    frames = independent_frames(q)
+    out = []
+    for shape in link_shapes():
+        if not shape.collide or shape.kind != "cylinder" or shape.link in ("jaco_link_0", "jaco_body_1"):
+            continue  # the base and the shoulder column turn about the vertical axis only
+        if shape.link.startswith("jaco_body_"):  # body i = frame i-1 turned by theta_i about its z
+            i = int(shape.link[-1])
+            theta = (-q[0], q[1] - np.pi / 2, q[2] + np.pi / 2, q[3], q[4] - np.pi, q[5] + np.pi / 2)[i - 1]
+            pose = frames[i - 1] @ rot_z(theta)
+        else:  # jaco_link_6: DH frame 6
+            pose = frames[6]
+        out.append(_rims(shape) @ pose[:3, :3].T + pose[:3, 3])
+    return np.vstack(out)
+
+
+def test_control_points_hold_every_moving_link():
+    """Each link cylinder's end circles lie in a control sphere (or in the still shoulder ball), so
+    the spheres' convex hull holds the arm: a plane that every sphere clears, the whole arm clears."""
+    arm, rng = jaco(), np.random.default_rng(4)
+    shoulder = np.array([0.0, 0.0, 0.2755])  # frame 1's origin never moves
+    radii = np.array([c.radius for c in arm.points] + [0.042 + 1e-9])
+    for _ in range(200):
+        q = arm.random_q(rng)
+        rims = _link_geometry(q)
+        centres = np.vstack([arm.point_positions(q), shoulder])
+        inside = np.linalg.norm(rims[:, None] - centres[None], axis=2) <= radii
+        assert inside.any(axis=1).all()
+        normals = rng.normal(size=(50, 3))
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        # the plane property itself: the arm's lowest point along n is above the spheres' lowest
+        assert np.all((rims @ normals.T).min(axis=0) >= (centres @ normals.T - radii[:, None]).min(axis=0) - 1e-12)
+
+
+def test_the_spheres_are_no_bigger_than_needed():
+    """No control sphere could be 2 mm smaller and still hold the links with the others."""
+    arm, rng = jaco(), np.random.default_rng(5)
+    shoulder = np.array([0.0, 0.0, 0.2755])
+    radii = np.array([c.radius for c in arm.points] + [0.042 + 1e-9])
+    samples = [(q, _link_geometry(q)) for q in (arm.random_q(rng) for _ in range(100))]
+    for k, point in enumerate(arm.points):
+        smaller = radii.copy()
+        smaller[k] -= 0.002
+        held = all((np.linalg.norm(rims[:, None] - np.vstack([arm.point_positions(q), shoulder])[None], axis=2)
+                    <= smaller).any(axis=1).all() for q, rims in samples)
+        assert not held, point.name
