@@ -11,7 +11,8 @@ Build a :class:`Goal` from plain primitives, make a :class:`Controller` once, th
                   Plane.through([0.0, -0.6, 0.0], [0.0, 1.0, 0.0], "wall")),
         cylinders=(Cylinder.vertical([0.3, 0.1], radius=0.07, top_height=0.86, name="salad"),),
     )
-    controller = Controller(jaco(base=...), eta=2.0, lam=0.01, d_safe=0.02)
+    arm = jaco(base=...)
+    controller = Controller(arm, eta=2.0, lam=0.01, d_safe=0.02, points=arm.points)  # links kept clear too
     result = controller.step(q, goal)                  # StepResult
     q = q + dt * result.qdot
 
@@ -24,7 +25,20 @@ two cost terms below) s.t.
   violated row demands at most ``max_approach`` m/s, see :func:`~labkit.control.vfi.region_rows`);
 - every keep-out plane (walls, table) as eq. (3) with ``d_safe``;
 - every cylinder as eq. (4)-(6) (radius and top height already include their margins);
-- joint velocity limits and joint position dampers (rate ``eta_joint``) as bounds.
+- joint velocity limits and joint position dampers (rate ``eta_joint``) as bounds;
+- with ``points`` (control points on the links, e.g. ``arm.points``: the JACO's elbow,
+  wrist and hand, :data:`labkit.robot.jaco.CONTROL_POINTS`), the same keep-out planes and
+  cylinders for the sphere of radius r around each point: eq. (3) with ``d_safe + r``,
+  eq. (4)-(6) with radius ``R + r`` cut ``r`` above the top, each point with its own
+  translation Jacobian. The paper constrains the end effector only; this keeps every
+  link clear. Their rows follow the end effector's, named ``point:plane``,
+  ``point:cylinder:side`` and ``point:cylinder:top`` (``elbow:table``,
+  ``wrist:salad:side``); the region rows bind the end effector alone.
+
+All rows (and the task terms) come from one vectorised pass over every point and every
+primitive (:class:`~labkit.control.vfi.RowPass`), the points' Jacobians from one product
+(:class:`~labkit.robot.dh.PointKinematics`); the QP goes to ``backend`` (default DAQP, a
+dense active-set solver; :mod:`labkit.control.qp` says why).
 
 **Departure from the paper (pick-and-place needs it):** with ``point_down=True`` the
 cost also holds ``w_down |J_e q_dot + eta e|^2``, where ``e = a - (0, 0, -1)`` is the
@@ -179,12 +193,16 @@ class Controller:
     arm : SerialArm — its ``tool`` frame is the controlled point (origin) and gripper (z axis).
     eta : float — VFI and task gain (1/s).  lam : float — damping lambda.
     d_safe : float — safe distance to every plane (m).
-    backend : "osqp" (fast, default) or "cvxpy" (the teaching form).
+    backend : "daqp" (dense active set, the fast default), "osqp" (the previous loop solver) or
+        "cvxpy" (the teaching form); all three give the same answers and the same failures.
     point_down : bool — add the gripper-down term (see the module docstring); ``w_down`` its weight.
     eta_joint : float — gain of the joint dampers (default ``eta``).
     max_approach : float — largest approach speed a violated region row demands (m/s).
     w_limit, limit_band, k_limit : float — joint-limit repulsion (see the module docstring):
         weight (default 10, 0 turns it off), band width (rad, default 0.35) and gain (1/s, default 1).
+    points : sequence of :class:`~labkit.robot.dh.ControlPoint` — points on the links kept clear
+        as well (module docstring); default none, the paper's end effector only; ``arm.points``
+        is the arm's documented set.
 
     Examples
     --------
@@ -197,6 +215,10 @@ class Controller:
     ('optimal', (6,), ('box+x', 'box-x', 'box+y', 'box-y', 'table'))
     >>> bool(np.all(result.residual >= -1e-9)), round(result.task_error, 3)
     (True, 0.211)
+    >>> arm = jaco()
+    >>> result = Controller(arm, points=arm.points).step(Q_HOME, goal)
+    >>> result.names[4:], result.clearance[4:].round(3)
+    (('table', 'elbow:table', 'wrist:table', 'hand:table'), array([0.491, 0.611, 0.458, 0.421]))
     """
 
     def __init__(self, arm, eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, *,

@@ -1,14 +1,15 @@
-"""The quadratic program of eq. (2) and its two backends, cvxpy (teaching) and OSQP (fast).
+"""The quadratic program of eq. (2) and its three backends: DAQP (the loop), OSQP, cvxpy (teaching).
 
     minimise    |A x + b|^2 + lam |x|^2
     subject to  W x <= w,   lower <= x <= upper
 
-``A``/``b`` stack the task terms (eq. 2 has ``A = J``, ``b = eta x_tilde``). Both
-backends solve the same :class:`QP` and return a :class:`Solution` whose ``status`` is
+``A``/``b`` stack the task terms (eq. 2 has ``A = J``, ``b = eta x_tilde``). Every
+backend solves the same :class:`QP` and returns a :class:`Solution` whose ``status`` is
 ``"optimal"``, ``"infeasible"`` or ``"failed"``; ``x`` is ``None`` unless optimal.
 
-- :class:`CvxpyQP` states the problem once with cvxpy parameters (DPP), so cvxpy
-  compiles it on the first solve only; it is solved by Clarabel (interior point).
+- :class:`DaqpQP` (the default) calls DAQP, a dual active-set solver for small dense
+  QPs: ``H = A^T A + lam I``, the joint box as its simple bounds, a few active-set
+  iterations from scratch each step.
 - :class:`OsqpQP` calls OSQP directly: a fixed sparsity pattern (dense ``W``, identity
   for the box) set up once, then ``update(Px=, q=, Ax=, l=, u=)`` and a warm-started
   solve with ``eps = 1e-6`` and polishing. Before calling OSQP it checks the
@@ -16,6 +17,35 @@ backends solve the same :class:`QP` and return a :class:`Solution` whose ``statu
   by under 1e-3 only, one KKT-verified active-set step: there OSQP's polishing finds no
   active set (and OSQP 1.x prints a line per solve, osqp issue #785). If ADMM does not
   converge (max iterations, rare), that QP is handed to the cvxpy backend.
+- :class:`CvxpyQP` states the problem once with cvxpy parameters (DPP), so cvxpy
+  compiles it on the first solve only; it is solved by Clarabel (interior point).
+
+**Why DAQP.** The QP is tiny and dense (6 variables, 13 rows on the paper's constraint
+set, 40 with the JACO's three control points), so a dense active-set method finds the
+exact optimum in a few iterations where ADMM (OSQP) needs tens and an interior point
+(Clarabel) pays cvxpy's own compilation. Measured on the controller's own QPs (the 300
+states of ``labkit bench``'s control loop; median per solve, H, f and the Python call
+included; each candidate in its own warm loop, the loops interleaved; deviation from
+Clarabel at 1e-10):
+
+=====================================  ==========  ================  =============
+candidate                              median us   max |x - cvxpy|   max violation
+=====================================  ==========  ================  =============
+DAQP 0.11.0, ``daqp.solve``            11.7        7e-08             4e-15
+DAQP 0.11.0, ``Model.update + solve``  11.5        7e-08             5e-15
+quadprog 0.1.14                        20.1        7e-08             1e-16
+ProxSuite 0.8.0, dense, ``update``     100.6       3e-05             4e-10
+OSQP 1.1.3 (:class:`OsqpQP`)           44.8        7e-08             1e-16
+cvxpy / Clarabel (:class:`CvxpyQP`)    1355        --                0
+=====================================  ==========  ================  =============
+
+DAQP is the fastest and as exact as quadprog; it is MIT-licensed plain C with no
+dependency, maintained (0.11.0 is of 2026) and regularises a singular ``H`` itself
+(``lam = 0``). quadprog is twice as slow, GPL-licensed and needs a strictly positive
+definite ``H``; ProxSuite (through its ``cmeel`` packaging) is slower still and looser
+at the same tolerance. The solve is called without warm start: DAQP's ``Model`` reuses
+its workspace but, with ``H`` and ``W`` new every step, saves nothing measurable.
+
 """
 from __future__ import annotations
 
@@ -158,15 +188,29 @@ class CvxpyQP:
             self.lower.value, self.upper.value = qp.lower, qp.upper
             if self.shape[2]:
                 self.W.value, self.w.value = qp.W, qp.w
-            self.problem.solve(solver=self.solver, **self.options)
+            retried = self._solve()
         except (cp.SolverError, ValueError) as exc:  # ValueError: NaN/inf data
             return Solution(None, "failed", f"cvxpy: {exc}", time.perf_counter() - t0)
         status = self.problem.status
+        detail = f"cvxpy/{self.solver}: {status}" + (" at the solver's default tolerances" if retried else "")
         if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-            return Solution(None, "infeasible", f"cvxpy/{self.solver}: {status}", time.perf_counter() - t0)
+            return Solution(None, "infeasible", detail, time.perf_counter() - t0)
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            return Solution(None, "failed", f"cvxpy/{self.solver}: {status}", time.perf_counter() - t0)
-        return _accept(qp, self.x.value, f"cvxpy/{self.solver}: {status}", t0)
+            return Solution(None, "failed", detail, time.perf_counter() - t0)
+        return _accept(qp, self.x.value, detail, t0)
+
+    def _solve(self) -> bool:
+        """Solve at this backend's tolerances; if Clarabel gives up there (it does on a few of the
+        controller's QPs at 1e-10), once more at its default 1e-8 (given explicitly: cvxpy keeps
+        a warm solver's previous settings). True when retried."""
+        try:
+            self.problem.solve(solver=self.solver, **self.options)
+            return False
+        except self._cp.SolverError:
+            if self.solver != "CLARABEL":
+                raise
+        self.problem.solve(solver=self.solver, **dict(self.options, tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8))
+        return True
 
 
 class OsqpQP:

@@ -200,3 +200,20 @@ def test_solve_eq2_reference():
     assert qdot[0] == pytest.approx(-0.1, abs=1e-6)
     with pytest.raises(ValueError):  # InfeasibleQP is a ControlError and a ValueError
         solve_eq2([[1.0, 0.0]], [0.4], [[1.0, 0.0], [-1.0, 0.0]], [-1.0, -1.0], eta=1.0, lam=0.1)
+
+
+def test_the_backends_agree_along_the_benchmark_loop():
+    """The 300 states of labkit bench's control loop: every backend gives the same status and command."""
+    from labkit.benchmarks.control import _setup
+
+    arm, goal, states, _ = _setup()
+    ctls = {b: Controller(arm, backend=b) for b in ("daqp", "osqp", "cvxpy")}
+    worst, retried = {"osqp": 0.0, "cvxpy": 0.0}, 0
+    for q in states:
+        r = {b: c.step(q, goal) for b, c in ctls.items()}
+        assert r["daqp"].status == r["osqp"].status == r["cvxpy"].status == "optimal", [x.detail for x in r.values()]
+        for b in worst:
+            worst[b] = max(worst[b], np.abs(r[b].qdot - r["daqp"].qdot).max())
+        retried += "default tolerances" in r["cvxpy"].detail
+    print(f"\nbenchmark loop: max |qdot - qdot_daqp| {worst}; cvxpy retried at 1e-8 on {retried} states")
+    assert max(worst.values()) <= 1e-6
