@@ -9,7 +9,7 @@ its own whose unit is ``"x"`` (a ratio of two medians measured in the same run).
 """
 from __future__ import annotations
 
-import importlib
+from labkit.registry import collect, select
 
 SOURCES = (
     "labkit.benchmarks.ltl",
@@ -21,23 +21,16 @@ SOURCES = (
 
 
 def registry() -> dict:
-    """All benchmarks, name -> function, in stage order."""
-    benches = {}
-    for module in SOURCES:
-        benches.update(importlib.import_module(module).BENCHMARKS)
-    return benches
+    """All benchmarks, name -> function, in stage order (a name declared twice is an error)."""
+    return collect(SOURCES, "BENCHMARKS")
 
 
 def run(names=None, quick=False, progress=None) -> list[dict]:
     """Run the named benchmarks (default: all) and return their rows."""
-    from labkit.errors import LabkitError
     from labkit.progress import bar
 
     benches = registry()
-    names = list(benches) if not names else list(names)
-    unknown = [n for n in names if n not in benches]
-    if unknown:
-        raise LabkitError(f"unknown benchmark(s) {', '.join(unknown)}; known: {', '.join(benches)}")
+    names = select(benches, names, "benchmark")
     rows = []
     for name in bar(names, desc="bench", enabled=progress):
         for row in benches[name](quick):

@@ -10,6 +10,9 @@ import json
 import sys
 from pathlib import Path
 
+from labkit.errors import LabkitError
+from labkit.figures import DPI, DPI_RANGE, FORMATS
+
 
 def _print_json(obj) -> None:
     print(json.dumps(obj, indent=2, sort_keys=False))
@@ -76,9 +79,21 @@ def _cmd_run(args) -> int:
 
 # --------------------------------------------------------------------------- figures, bench
 def _cmd_render(args) -> int:
-    from labkit.figures import render
+    from labkit.figures import listing, render
 
-    paths = render(args.out, names=args.names, progress=False if args.json else None)
+    if args.list:
+        rows = listing()
+        if args.json:
+            _print_json([{"name": n, "notebook": nb, "caption": c} for n, nb, c in rows])
+        else:
+            width = max(len(n) for n, _, _ in rows)
+            for name, notebook, caption in rows:
+                print(f"{name:<{width}}  {notebook:<26}  {caption}")
+        return 0
+    if not args.out:
+        raise LabkitError("render: --out DIR is required (or --list)")
+    paths = render(args.out, names=args.names, format=args.format, dpi=args.dpi,
+                   progress=False if args.json else None)
     if args.json:
         _print_json([str(p) for p in paths])
     else:
@@ -101,7 +116,7 @@ def _cmd_bench(args) -> int:
 def _cmd_demo(args) -> int:
     """The README's main job: every course figure, then Task 2 executed with its GIF."""
     out = Path(args.out)
-    _cmd_render(argparse.Namespace(out=out / "figures", names=None, json=False))
+    _cmd_render(argparse.Namespace(out=out / "figures", names=None, format="png", dpi=DPI, list=False, json=False))
     code = _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True,
                                        displace=None, json=False))
     print(f"demo: course figures in {out / 'figures'}/, Task 2 animation {out / 'task2' / 'run.gif'}, "
@@ -170,9 +185,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_run)
 
-    s = sub.add_parser("render", help="write every course figure as PNG, headless")
-    s.add_argument("--out", required=True)
+    s = sub.add_parser("render", help="write the course figures as PNG, SVG or PDF, headless")
+    s.add_argument("--out", help="output folder (required unless --list)")
     s.add_argument("names", nargs="*", help="figure names (default: all)")
+    s.add_argument("--format", choices=FORMATS, default="png",
+                   help="png (raster), svg (text kept as text) or pdf (TrueType fonts embedded)")
+    s.add_argument("--dpi", type=int, default=DPI, help=f"dots per inch, {DPI_RANGE[0]}-{DPI_RANGE[1]} (default {DPI})")
+    s.add_argument("--list", action="store_true", help="print each figure's name, notebook and caption")
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_render)
 
@@ -203,8 +222,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Entry point of the ``labkit`` console script."""
     import matplotlib
-
-    from labkit.errors import LabkitError
 
     matplotlib.use("Agg")  # the command line is headless: figures go to files, never to windows
     args = build_parser().parse_args(argv)

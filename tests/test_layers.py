@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "labkit"
-LEAVES = {"labkit", "labkit.errors", "labkit.progress"}
+LEAVES = {"labkit", "labkit.errors", "labkit.progress", "labkit.registry"}
 ALLOWED = {
     "ltl": set(),
     "planning": {"ltl"},

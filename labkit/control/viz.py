@@ -17,6 +17,7 @@ from labkit.control.controller import Controller, Goal, simulate
 from labkit.control.distances import point_line_distance, point_plane_distance, point_point_distance
 from labkit.control.geometry import Cylinder, Plane, Region
 from labkit.control.vfi import semi_cylinder_rows
+from labkit.registry import Figure
 from labkit.robot import jaco, planar
 
 # ----------------------------------------------------------------------------- teaching scenes
@@ -290,12 +291,12 @@ def fig_exponential_approach():
 
 
 FIGURES = {
-    "vfi_planar_distances": fig_planar_distances,
-    "vfi_jacobian_check": fig_jacobian_check,
-    "vfi_semi_infinite_cylinder": fig_semi_infinite_cylinder,
-    "vfi_cylinder_switch": fig_cylinder_switch,
-    "controller_planar_response": fig_planar_response,
-    "controller_planar_path": fig_planar_path,
-    "controller_jaco_response": fig_jaco_response,
-    "vfi_exponential_approach": fig_exponential_approach,
+    "vfi_planar_distances": Figure(fig_planar_distances, "05_vfi_geometry"),
+    "vfi_jacobian_check": Figure(fig_jacobian_check, "05_vfi_geometry"),
+    "vfi_semi_infinite_cylinder": Figure(fig_semi_infinite_cylinder, "05_vfi_geometry"),
+    "vfi_cylinder_switch": Figure(fig_cylinder_switch, "05_vfi_geometry"),
+    "controller_planar_response": Figure(fig_planar_response, "06_constrained_controller"),
+    "controller_planar_path": Figure(fig_planar_path, "06_constrained_controller"),
+    "controller_jaco_response": Figure(fig_jaco_response, "06_constrained_controller"),
+    "vfi_exponential_approach": Figure(fig_exponential_approach, "06_constrained_controller"),
 }

@@ -16,6 +16,7 @@ from matplotlib.patches import Circle, FancyArrowPatch
 from labkit import fast_mode
 from labkit.ltl.automata import to_dfa
 from labkit.ltl.syntax import And, Const, Not, Prop, parse
+from labkit.registry import Figure
 
 __all__ = ["draw_dfa", "short_names", "coverage_curve", "FIGURES",
            "PHI1", "PHI2", "FIG3", "OBJECTS"]
@@ -256,7 +257,8 @@ def _figure(formula, exclusive=None, caption=""):
     return make
 
 
-FIGURES = {
+#: Every figure of stage 2 is taught in notebook 02.
+FIGURES = {name: Figure(draw, "02_dfa_construction") for name, draw in {
     "dfa_phi1": _figure(PHI1, caption="DFA of the paper's phi1 (Task 1): 3 states, 5 edges."),
     "dfa_phi2": _figure(PHI2, caption="DFA of the paper's phi2 (Task 2, eq. 8): 8 states, 20 edges."),
     "dfa_phi2_exclusive": _figure(PHI2, OBJECTS, caption="DFA of phi2 over the physically possible "
@@ -265,4 +267,4 @@ FIGURES = {
     "dfa_fig3_exclusive": _figure(FIG3, [["p0", "p1", "p2"]], caption="DFA of Figure 3 when one "
                                   "object is in one place (p0, p1, p2 exclusive): 8 states, 20 edges."),
     "dfa_coverage_curve": _coverage_figure,
-}
+}.items()}

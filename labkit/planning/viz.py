@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, FancyArrowPatch, Rectangle
 
 from labkit import fast_mode
+from labkit.registry import Figure
 
 
 def _node_circle(ax, xy, text, colour="#dde8f6", r=0.32, fs=9):
@@ -284,13 +285,13 @@ def scale_figure(study=None):
 
 
 FIGURES = {
-    "planning_motion_graph": motion_graph_figure,
-    "planning_location_graph": location_graph_figure,
-    "planning_scene": scene_figure,
-    "planning_growth": growth_figure,
-    "planning_small_product": small_product_figure,
-    "planning_task1_plan": task1_plan_figure,
-    "planning_task2_plan": task2_plan_figure,
-    "planning_table1": table1_figure,
-    "planning_scale": scale_figure,
+    "planning_motion_graph": Figure(motion_graph_figure, "03_abstraction"),
+    "planning_location_graph": Figure(location_graph_figure, "03_abstraction"),
+    "planning_scene": Figure(scene_figure, "03_abstraction"),
+    "planning_growth": Figure(growth_figure, "03_abstraction"),
+    "planning_small_product": Figure(small_product_figure, "04_product_and_search"),
+    "planning_task1_plan": Figure(task1_plan_figure, "04_product_and_search"),
+    "planning_task2_plan": Figure(task2_plan_figure, "04_product_and_search"),
+    "planning_table1": Figure(table1_figure, "04_product_and_search"),
+    "planning_scale": Figure(scale_figure, "04_product_and_search"),
 }

@@ -12,6 +12,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from labkit.registry import Figure
+
 
 def _size():
     from labkit import fast_mode
@@ -216,11 +218,11 @@ def sim_task2_clearance():
 
 
 FIGURES = {
-    "sim_scene_overview": sim_scene_overview,
-    "sim_scene_top": sim_scene_top,
-    "sim_task1_last_frame": sim_task1_last_frame,
-    "sim_task2_last_frame": sim_task2_last_frame,
-    "sim_task2_ee_path": sim_task2_ee_path,
-    "sim_task2_clearance": sim_task2_clearance,
-    "sim_reactivity": sim_reactivity,
+    "sim_scene_overview": Figure(sim_scene_overview, "07_pick_and_place"),
+    "sim_scene_top": Figure(sim_scene_top, "00_tour"),
+    "sim_task1_last_frame": Figure(sim_task1_last_frame, "07_pick_and_place"),
+    "sim_task2_last_frame": Figure(sim_task2_last_frame, "07_pick_and_place"),
+    "sim_task2_ee_path": Figure(sim_task2_ee_path, "07_pick_and_place"),
+    "sim_task2_clearance": Figure(sim_task2_clearance, "07_pick_and_place"),
+    "sim_reactivity": Figure(sim_reactivity, "07_pick_and_place"),
 }
