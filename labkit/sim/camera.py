@@ -1,15 +1,27 @@
-"""Cameras: a fixed overview like the paper's Figure 5, a top view with region labels, GIFs.
+"""Cameras: a fixed overview like the paper's Figure 5, a top view with region labels, GIFs and videos.
 
 Headless rendering uses PyBullet's ``ER_TINY_RENDERER`` (CPU); images come back as
-(h, w, 3) uint8 arrays. GIFs are written with Pillow, whose ``duration`` is in ms.
+(h, w, 3) uint8 arrays of any size from 16x16 up to :data:`MAX_SIZE` (even sides, for
+H.264). GIFs are written with Pillow, whose ``duration`` is in ms; MP4 videos (H.264,
+yuv420p) with the ffmpeg binary that the ``imageio-ffmpeg`` wheel ships. A video plays in
+simulated time: a frame every ``N`` control steps of 10 ms is shown for ``N`` x 10 ms, i.e.
+at ``100 / N`` frames per second (:func:`frame_rate`).
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 import pybullet as p
+
+from labkit.errors import LabkitError
+
+#: The largest frame (width, height) in pixels that ``--size`` accepts.
+MAX_SIZE = (1280, 960)
+MIN_SIDE = 16
 
 
 @dataclass(frozen=True)
@@ -97,6 +109,80 @@ def write_gif(frames, path, frame_ms: int = 100) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     images[0].save(path, save_all=True, append_images=images[1:], duration=int(frame_ms), loop=0)
+    return path
+
+
+def parse_size(text) -> tuple[int, int]:
+    """``"WxH"`` as ``(W, H)`` pixels: even sides, at least 16, at most :data:`MAX_SIZE`.
+
+    >>> parse_size("640x480")
+    (640, 480)
+
+    Raises
+    ------
+    LabkitError
+        malformed text, an odd side (H.264's 4:2:0 colour needs even sides) or a frame
+        outside 16x16 ... 1280x960.
+    """
+    m = re.fullmatch(r"\s*(\d{1,5})\s*[xX\u00d7]\s*(\d{1,5})\s*", str(text))
+    if m is None:
+        raise LabkitError(f"--size {text!r}: expected WIDTHxHEIGHT in pixels, e.g. 640x480")
+    size = (int(m.group(1)), int(m.group(2)))
+    (w, h), (w_max, h_max) = size, MAX_SIZE
+    if not (MIN_SIDE <= w <= w_max and MIN_SIDE <= h <= h_max):
+        raise LabkitError(f"--size {text!r}: frames go from {MIN_SIDE}x{MIN_SIDE} up to {w_max}x{h_max} pixels")
+    if w % 2 or h % 2:
+        raise LabkitError(f"--size {text!r}: width and height must be even (H.264 video)")
+    return size
+
+
+def frame_rate(frame_every: int, period: float = 0.01) -> Fraction:
+    """Frames per second that play a run in simulated time: a frame every ``frame_every``
+    control steps of ``period`` seconds.
+
+    >>> frame_rate(4), frame_rate(3)
+    (Fraction(25, 1), Fraction(100, 3))
+    """
+    if int(frame_every) != frame_every or frame_every < 1:
+        raise LabkitError(f"a frame every {frame_every!r} control steps: expected a whole number >= 1")
+    return 1 / (int(frame_every) * Fraction(period).limit_denominator(10 ** 6))
+
+
+def write_video(frames, path, fps) -> Path:
+    """Write RGB frames (all of one size, even sides) as an H.264 MP4 at ``fps`` frames per second.
+
+    The encoder is libx264 in the ffmpeg binary of ``imageio-ffmpeg`` (no system ffmpeg
+    needed); yuv420p colour and the index at the front (``+faststart``), so slides,
+    browsers and phones play it. ``fps`` may be a Fraction (see :func:`frame_rate`).
+    """
+    import imageio_ffmpeg
+
+    frames = iter(frames)
+    first = next(frames, None)
+    if first is None:
+        raise ValueError("write_video: no frames")
+    first = np.ascontiguousarray(first[:, :, :3], dtype=np.uint8)
+    h, w = first.shape[:2]
+    if w % 2 or h % 2:
+        raise ValueError(f"write_video: frames of {w}x{h} pixels; H.264 needs even sides")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    writer = imageio_ffmpeg.write_frames(
+        str(path), (w, h), fps=Fraction(fps), codec="libx264", quality=None, macro_block_size=1,
+        output_params=["-crf", "18", "-preset", "medium", "-movflags", "+faststart"])
+    writer.send(None)  # start ffmpeg
+    try:
+        writer.send(first)
+        for frame in frames:
+            frame = np.ascontiguousarray(frame[:, :, :3], dtype=np.uint8)
+            if frame.shape[:2] != (h, w):
+                raise ValueError(f"write_video: a frame of {frame.shape[1]}x{frame.shape[0]} among {w}x{h} frames")
+            writer.send(frame)
+    except BaseException:
+        writer.close()
+        path.unlink(missing_ok=True)  # no half-written video
+        raise
+    writer.close()
     return path
 
 
