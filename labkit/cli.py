@@ -102,6 +102,21 @@ def _cmd_render(args) -> int:
     return 0
 
 
+def _cmd_book(args) -> int:
+    from labkit.book import build
+
+    book = build(args.out, notebooks=args.notebooks, student=args.student, progress=False if args.json else None)
+    if args.json:
+        _print_json({"index": str(book.index), "pages": [str(p) for p in book.pages],
+                     "figures": [str(p) for p in book.rendered], "seconds": book.seconds})
+    else:
+        for page in book.pages:
+            print(f"wrote {page}  ({book.seconds[page.stem]:.1f} s)")
+        print(f"wrote {book.index}: {len(book.pages)} pages, {len(book.rendered)} figures rendered apart, "
+              f"{book.seconds['total']:.1f} s; open it in a browser, no server needed")
+    return 0
+
+
 def _cmd_bench(args) -> int:
     from labkit.bench import run, table
 
@@ -194,6 +209,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--list", action="store_true", help="print each figure's name, notebook and caption")
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_render)
+
+    s = sub.add_parser("book", help="execute the course notebooks and write them as a static web site")
+    s.add_argument("--out", required=True, help="the site's folder (index.html and one page per notebook)")
+    s.add_argument("--student", action="store_true", help="the released notebooks instead of the instructor ones")
+    s.add_argument("--notebooks", help="folder of the course notebooks (default: ./notebooks, then labkit's checkout)")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(fn=_cmd_book)
 
     s = sub.add_parser("bench", help="run the benchmark table")
     s.add_argument("names", nargs="*", help="benchmark names (default: all)")
