@@ -17,7 +17,7 @@ def _print_json(obj) -> None:
 
 # --------------------------------------------------------------------------- stage 1-2
 def _cmd_dfa(args) -> int:
-    from labkit.ltl import parse, to_dfa
+    from labkit.ltl import parse, to_dfa, to_hoa
 
     exclusive = None
     if args.scene:
@@ -26,7 +26,7 @@ def _cmd_dfa(args) -> int:
         exclusive = load_scene(args.scene).exclusive_groups()
     dfa = to_dfa(parse(args.formula), exclusive=exclusive)
     if args.hoa:
-        print(dfa.to_hoa(), end="")
+        print(to_hoa(dfa), end="")
     elif args.json:
         _print_json(dfa.to_json())
     else:
@@ -49,23 +49,20 @@ def _cmd_plan(args) -> int:
 
 # --------------------------------------------------------------------------- stage 7
 def _cmd_run(args) -> int:
-    from labkit.sim import run_task
+    from labkit.sim import run_task, write_run
+    from labkit.sim.files import gif_frame_every
 
-    report = run_task(
-        scene=args.scene,
-        task=args.task,
-        out=Path(args.out),
-        gif=args.gif,
-        displace=args.displace,
-        progress=not args.json and None,
-    )
+    run = run_task(args.scene, args.task, displace=args.displace, frame_every=gif_frame_every() if args.gif else 0,
+                   progress=not args.json and None)
+    write_run(run, Path(args.out), gif=args.gif)
+    report = run.report
     if args.json:
         _print_json(report)
     else:
         print(f"success: {report['success']}  (trace accepted: {report['trace_accepted']}, "
               f"final arrangement as planned: {report['arrangement_matches']})")
-        if report.get("error"):
-            print(f"failed: {report['error']}")
+        for reason in report["failure_reasons"]:
+            print(f"failed: {reason}")
         clearance = report["min_clearance_m"]
         print(f"min clearance: {'-' if clearance is None else f'{clearance:.4f} m'}; "
               f"sim {report['sim_seconds']:.1f} s in {report['wall_seconds']:.1f} s wall")
@@ -139,7 +136,10 @@ def _cmd_grade(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of every subcommand."""
+    """The argument parser of every subcommand (choices come from the library's constants)."""
+    from labkit.planning.plan import HEURISTICS, METHODS
+    from labkit.planning.product import COSTS
+
     p = argparse.ArgumentParser(prog="labkit", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -154,10 +154,11 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("plan", help="plan a task in a scene (product graph search)")
     s.add_argument("--scene", help="scene file (default: the paper's assistive scene)")
     s.add_argument("--task", required=True, help="a task name of the scene or a formula")
-    s.add_argument("--method", choices=["explicit", "onthefly"], default="onthefly")
-    s.add_argument("--cost", choices=["unit", "metric"], default="unit")
-    s.add_argument("--heuristic", choices=["none", "dfa"], default="dfa",
-                   help="A* heuristic for --method onthefly (none = Dijkstra)")
+    s.add_argument("--method", choices=METHODS, default=METHODS[0],
+                   help="search on the fly, or build the explicit product and run Dijkstra (the paper)")
+    s.add_argument("--cost", choices=COSTS, default=COSTS[0], help="number of actions, or end-effector travel (m)")
+    s.add_argument("--heuristic", choices=HEURISTICS, default=HEURISTICS[0],
+                   help="A* heuristic for --method onthefly: relaxed-DFA distance, DFA distance, none (Dijkstra)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_plan)
 

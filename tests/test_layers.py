@@ -9,14 +9,15 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "labkit"
-LEAVES = {"labkit", "labkit.errors", "labkit.progress"}
+LEAVES = {"labkit", "labkit.errors", "labkit.progress", "labkit.resources", "labkit.paper"}
 ALLOWED = {
     "ltl": set(),
-    "planning": {"ltl"},
     "robot": set(),
+    "planning": {"ltl", "robot"},
     "control": {"robot"},
-    "sim": {"robot", "control", "planning", "ltl"},
-    "grading": {"ltl", "planning", "robot", "control", "sim"},
+    "execution": {"ltl", "planning", "robot", "control"},
+    "sim": {"ltl", "planning", "robot", "control", "execution"},
+    "grading": {"ltl", "planning", "robot", "control", "execution", "sim"},
 }
 GUI_ONLY = ("matplotlib", "pybullet")
 
@@ -47,6 +48,11 @@ def test_layer_imports_only_what_is_below_it(layer):
             if other != layer and other not in ALLOWED[layer]:
                 bad.append(f"{path.relative_to(ROOT)} imports {name}")
     assert not bad, "; ".join(bad)
+
+
+def test_every_package_has_a_layer():
+    packages = {p.parent.name for p in ROOT.glob("*/__init__.py")} - {"benchmarks", "assets"}
+    assert packages == set(ALLOWED)
 
 
 def test_only_sim_imports_pybullet_and_only_drawing_code_imports_matplotlib_at_module_level():

@@ -18,14 +18,14 @@ Q_READY = np.array([3.413, 3.458, 1.142, 3.397, -0.963, 1.309])
 
 def _setup():
     from labkit.control import Controller, simulate
-    from labkit.control.scene import base_pose, scene_goal
+    from labkit.execution import arrangement_positions, location_goal
     from labkit.planning import load_scene
     from labkit.robot import jaco
 
     scene = load_scene()
-    arm = jaco(base=base_pose(scene))
-    # Grasping the meat in prep: the other three objects are cylinders.
-    goal = scene_goal(scene, "prep", scene.table.top + 0.10)
+    arm = jaco(base=scene.robot.pose())
+    # Over the meat in prep, as the executor builds it: the other three objects are cylinders.
+    goal = location_goal(scene, "prep", scene.table.top + 0.10, arrangement_positions(scene), skip={"meat"})
     assert len(goal.keep_out) + 4 == 7 and len(goal.cylinders) == 3
     # The states of a real control loop (100 Hz), so that warm starts are as in use.
     log = simulate(Controller(arm), Q_READY + 0.2, goal, duration=3.0, dt=0.01)

@@ -21,18 +21,7 @@ import time
 from labkit.benchmarks.timing import measure, ratio_row, row
 from labkit.ltl import parse, to_dfa
 
-PHI1 = "E(meat@heat & salad@pers & X E meat@pers)"
-PHI2 = ("E(book@book & !salad@pers & !meat@heat & X E(book@book & E salad@pers & E meat@heat"
-        " & X E(book@book & salad@pers & X E(salad@pers & meat@pers))))")
-FIG3 = "E p0 & E p1 & E p2"
-OBJECTS = [["meat@heat", "meat@pers"], ["salad@pers"], ["book@book"]]
-PAPER = [  # name, formula, exclusive, (states, edges) expected
-    ("phi1", PHI1, None, (3, 5)),
-    ("phi2", PHI2, None, (8, 20)),
-    ("fig3", FIG3, None, (8, 27)),
-    ("phi2 exclusive", PHI2, OBJECTS, (8, 19)),
-    ("fig3 exclusive", FIG3, [["p0", "p1", "p2"]], (8, 20)),
-]
+from labkit.paper import FORMULAS, PHI2, SIZES
 
 
 def _build(formula, exclusive=None):
@@ -43,7 +32,8 @@ def _build(formula, exclusive=None):
 
 def bench_dfa(quick: bool) -> list:
     rows = []
-    for name, formula, exclusive, expected in PAPER:
+    for name, (formula, exclusive) in FORMULAS.items():
+        expected = SIZES[name]
         f = parse(formula)
         stats = measure(lambda: _build(f, exclusive), reps=10 if quick else 50)
         dfa = _build(f, exclusive)

@@ -7,11 +7,11 @@
 - :mod:`~labkit.control.qp` — eq. (2) as a :class:`QP`, cvxpy and OSQP backends.
 - :mod:`~labkit.control.controller` — :class:`Goal`, :class:`Controller`,
   :class:`StepResult`, :func:`simulate` (kinematic closed loop).
-- :mod:`~labkit.control.scene` — the paper's constraint set from a scene (read by
-  attribute; the planning layer is not imported).
 - :mod:`~labkit.control.viz` — the course figures of stages 5-6 (``FIGURES``).
 
-Imports neither pybullet nor :mod:`labkit.planning`.
+The controller knows geometric primitives only: the goals of a scene's plan steps are
+built from them by :mod:`labkit.execution.goals`. Imports neither pybullet nor
+:mod:`labkit.planning`.
 """
 from labkit.control.controller import STATUSES, Controller, Goal, StepResult, simulate
 from labkit.control.geometry import Cylinder, Line, Plane, Point, Region

@@ -7,7 +7,7 @@ From text to automaton::
     holds(formula, word)            semantics.py  (finite traces, strong next)
     progress(formula, letter)       progression.py
     to_dfa(formula, exclusive)      automata.py   (minimal DFA, guards)
-    DFA.to_hoa(), from_hoa(text)    hoa.py        (HOA v1, Spot-readable)
+    to_hoa(dfa), from_hoa(text)     hoa.py        (HOA v1, Spot-readable)
     all_words, difference           samples.py    (short words, semantic comparison)
 
 Drawing lives in :mod:`labkit.ltl.draw` (imports matplotlib; not imported here).

@@ -430,12 +430,6 @@ class DFA:
             "transitions": [{"src": s, "dst": d, "guard": str(g)} for (s, d), g in self.edges.items()],
         }
 
-    def to_hoa(self) -> str:
-        """HOA v1 text (see :mod:`labkit.ltl.hoa`)."""
-        from labkit.ltl.hoa import to_hoa
-
-        return to_hoa(self)
-
     def to_networkx(self):
         """A ``networkx.DiGraph``: nodes carry ``initial``, ``accepting``, ``sink``; edges
         carry ``guard`` (a Formula) and ``label`` (its text)."""

@@ -14,17 +14,11 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, FancyArrowPatch
 
 from labkit import fast_mode
+from labkit.paper import FIG3, FIG3_EXCLUSIVE, PHI1, PHI2, PHI2_OBJECTS
 from labkit.ltl.automata import to_dfa
 from labkit.ltl.syntax import And, Const, Not, Prop, parse
 
-__all__ = ["draw_dfa", "short_names", "coverage_curve", "FIGURES",
-           "PHI1", "PHI2", "FIG3", "OBJECTS"]
-
-PHI1 = "E(meat@heat & salad@pers & X E meat@pers)"
-PHI2 = ("E(book@book & !salad@pers & !meat@heat & X E(book@book & E salad@pers & E meat@heat"
-        " & X E(book@book & salad@pers & X E(salad@pers & meat@pers))))")
-FIG3 = "E p0 & E p1 & E p2"
-OBJECTS = [["meat@heat", "meat@pers"], ["salad@pers"], ["book@book"]]
+__all__ = ["draw_dfa", "short_names", "coverage_curve", "FIGURES"]
 
 _RADIUS = 0.32
 
@@ -259,10 +253,10 @@ def _figure(formula, exclusive=None, caption=""):
 FIGURES = {
     "dfa_phi1": _figure(PHI1, caption="DFA of the paper's phi1 (Task 1): 3 states, 5 edges."),
     "dfa_phi2": _figure(PHI2, caption="DFA of the paper's phi2 (Task 2, eq. 8): 8 states, 20 edges."),
-    "dfa_phi2_exclusive": _figure(PHI2, OBJECTS, caption="DFA of phi2 over the physically possible "
+    "dfa_phi2_exclusive": _figure(PHI2, PHI2_OBJECTS, caption="DFA of phi2 over the physically possible "
                                                          "letters (meat in one place): 8 states, 19 edges."),
     "dfa_fig3": _figure(FIG3, caption="DFA of Figure 3, E p0 & E p1 & E p2: 8 states, 27 edges."),
-    "dfa_fig3_exclusive": _figure(FIG3, [["p0", "p1", "p2"]], caption="DFA of Figure 3 when one "
+    "dfa_fig3_exclusive": _figure(FIG3, FIG3_EXCLUSIVE, caption="DFA of Figure 3 when one "
                                   "object is in one place (p0, p1, p2 exclusive): 8 states, 20 edges."),
     "dfa_coverage_curve": _coverage_figure,
 }

@@ -12,7 +12,7 @@ state-based acceptance ``Inf(0)`` (or ``t`` / ``f``), explicit labels, one initi
 state. Letters without an edge go to a new rejecting sink (Spot drops that sink).
 
 >>> from labkit.ltl import to_dfa
->>> text = to_dfa("F(a & X F b)").to_hoa()
+>>> text = to_hoa(to_dfa("F(a & X F b)"))
 >>> print(text)
 HOA: v1
 name: "F(a & X F b)"
@@ -41,6 +41,7 @@ from __future__ import annotations
 import re
 
 from labkit.errors import AutomatonError
+from labkit.ltl.automata import from_edges
 from labkit.ltl.syntax import FALSE, TRUE, And, Const, Formula, Not, Or, Prop, conj, disj, neg
 
 __all__ = ["to_hoa", "from_hoa"]
@@ -209,8 +210,6 @@ def from_hoa(text: str):
     ...
     labkit.errors.AutomatonError: HOA line 3: missing 'Start:' header
     """
-    from labkit.ltl.automata import from_edges
-
     if not isinstance(text, str):
         raise AutomatonError("HOA input must be text")
     r = _Reader(text)

@@ -9,14 +9,9 @@ import math
 import statistics
 import time
 
+from labkit.paper import TABLE1
 from labkit.planning.plan import plan_task
 from labkit.planning.scene import load_scene, make_scene
-
-PAPER_TABLE1 = {
-    "task1": {"states": 3, "edges": 5, "product_nodes": 16975, "mean_s": 1.65418, "sd_s": 0.152028},
-    "task2": {"states": 8, "edges": 20, "product_nodes": 25098, "mean_s": 2.40551, "sd_s": 0.203752},
-}
-"""Table 1 of the paper (C++, Boost Graph Library, Spot; 50 runs)."""
 
 SEARCHES = {
     "explicit": dict(method="explicit", heuristic="none"),
@@ -57,8 +52,8 @@ def table1(reps: int = 50, reps_explicit: int | None = None, cost: str = "unit")
             r = t.pop("result")
             searches[name] = {**t, "cost": r.cost, "product_nodes": r.product_nodes,
                               "expanded": r.expanded, "abstraction_nodes": r.abstraction_nodes}
-        rows.append({"task": task, "states": r.dfa_states, "edges": r.dfa_edges,
-                     "paper": PAPER_TABLE1[task], "searches": searches})
+        rows.append({"task": task, "states": r.dfa.n_states, "edges": r.dfa.n_edges,
+                     "paper": TABLE1[task], "searches": searches})
     return rows
 
 

@@ -1,11 +1,13 @@
 """Task plans: the accepting path of P read back as robot steps (paper §3.2, §4).
 
-:func:`plan_task` resolves a task (a scene task name or a formula), builds the DFA over
-the scene's physically possible alphabet, searches the product and returns a
-:class:`PlanResult`. A found plan is a :class:`Plan`, an immutable sequence of
-abstraction nodes with the DFA run beside it; :attr:`Plan.steps` gives, per node, what
-an executor needs: the action, the end-effector location name, the held object (or
-``None``), the arrangement (object → location) and the DFA state.
+:func:`plan_task` resolves a task (a scene task name or a formula) into a
+:class:`~labkit.planning.task.Task` (the formula and its DFA over the scene's physically
+possible alphabet), searches the product and returns a :class:`PlanResult`. A found plan
+is a :class:`Plan`, an immutable sequence of abstraction nodes with the DFA run beside
+it, carrying the task it was searched for; :attr:`Plan.steps` is what an executor
+consumes: per node the action, where the end effector comes from and goes to, the
+object acted on, the held object (or ``None``), the arrangement (object → location) and
+the DFA state.
 
 Executing a plan (§4): step 0 is v0 (the end effector at ``inter``, gripper empty).
 For k ≥ 1, MOVE and HOLD steps send the end effector from step k−1's location to step
@@ -23,18 +25,26 @@ from types import MappingProxyType
 
 from labkit.errors import LabkitError
 from labkit.planning.abstraction import GRASP, HOLD, MOVE, PLACE, Node
+from labkit.planning.product import Product, ProductTooLarge, explicit_product, explicit_search
 from labkit.planning.scene import load_scene
+from labkit.planning.search import best_first
+from labkit.planning.task import Task, task_of
 
 
 @dataclass(frozen=True)
 class Step:
-    """One plan step: ``action``, ``ee`` (location name), ``held`` (object or ``None``),
-    ``arrangement`` (read-only object → location), ``dfa_state`` (after reading this
-    step's letter), ``letter`` (the true propositions) and ``text`` (narration)."""
+    """One plan step, the node v_k reached from v_{k-1}: ``action``, ``source`` (the end
+    effector's location before it, ``None`` for v0), ``ee`` (its location after it),
+    ``target`` (the object the step grasps, carries or places; ``None`` for MOVE and v0),
+    ``held`` (the object in the gripper at v_k), ``arrangement`` (read-only object →
+    location at v_k), ``dfa_state`` (after reading this step's letter), ``letter`` (the
+    true propositions) and ``text`` (narration)."""
 
     index: int
     action: str
+    source: str | None
     ee: str
+    target: str | None
     held: str | None
     arrangement: object
     dfa_state: int
@@ -42,10 +52,11 @@ class Step:
     text: str
 
     def to_json(self) -> dict:
-        """The ``--json`` form: action, ee, held, arrangement, dfa_state (+ index, letter, text)."""
-        return {"index": self.index, "action": self.action, "ee": self.ee, "held": self.held,
-                "arrangement": dict(self.arrangement), "dfa_state": self.dfa_state,
-                "letter": sorted(self.letter), "text": self.text}
+        """The ``--json`` form: action, ee, held, arrangement, dfa_state (+ index, source,
+        target, letter, text)."""
+        return {"index": self.index, "action": self.action, "source": self.source, "ee": self.ee,
+                "target": self.target, "held": self.held, "arrangement": dict(self.arrangement),
+                "dfa_state": self.dfa_state, "letter": sorted(self.letter), "text": self.text}
 
 
 def narrate(previous: Node | None, node: Node) -> str:
@@ -70,18 +81,34 @@ def narrate(previous: Node | None, node: Node) -> str:
     raise LabkitError(f"unknown action {node.action!r}")
 
 
+def acted_on(previous: Node | None, node: Node) -> str | None:
+    """The object the step into ``node`` acts on: grasped, carried (HOLD) or placed.
+
+    >>> a = ("prep",)
+    >>> acted_on(Node("HOLD", "heat", "meat", ("inter",)), Node("PLACE", "heat", None, ("heat",)))
+    'meat'
+    >>> acted_on(Node("MOVE", "inter", None, a), Node("MOVE", "prep", None, a)) is None
+    True
+    """
+    if previous is None or node.action == MOVE:
+        return None
+    return previous.held if node.action == PLACE else node.held
+
+
 @dataclass(frozen=True)
 class Plan:
     """A task plan: ``nodes`` (v0 … v_F), ``dfa_run`` (z0, then the state after each node's
     letter; one longer than ``nodes``), ``letters`` (Π(L(v)) per node), ``objects``
-    (the arrangement order), ``cost`` and ``cost_kind`` ("unit" or "metric")."""
+    (the arrangement order), ``cost``, ``cost_kind`` ("unit" or "metric") and the
+    ``task`` (formula and DFA) it was searched for."""
 
     nodes: tuple
     dfa_run: tuple
     letters: tuple
     objects: tuple
     cost: float
-    cost_kind: str = "unit"
+    cost_kind: str
+    task: Task
 
     def __len__(self) -> int:
         """Number of actions (edges), i.e. steps after v0."""
@@ -97,10 +124,21 @@ class Plan:
         """Every node as a :class:`Step`, v0 first."""
         out, prev = [], None
         for k, (v, z, letter) in enumerate(zip(self.nodes, self.dfa_run[1:], self.letters)):
-            out.append(Step(k, v.action, v.ee, v.held, MappingProxyType(dict(zip(self.objects, v.arrangement))),
-                            z, letter, narrate(prev, v)))
+            out.append(Step(k, v.action, None if prev is None else prev.ee, v.ee, acted_on(prev, v), v.held,
+                            MappingProxyType(dict(zip(self.objects, v.arrangement))), z, letter,
+                            narrate(prev, v)))
             prev = v
         return tuple(out)
+
+    @property
+    def initial_arrangement(self) -> dict:
+        """Object → location at v0."""
+        return dict(zip(self.objects, self.nodes[0].arrangement))
+
+    @property
+    def final_arrangement(self) -> dict:
+        """Object → location at the plan's last node."""
+        return dict(zip(self.objects, self.nodes[-1].arrangement))
 
     def narration(self) -> list:
         """One English line per step (v0's "START" line first)."""
@@ -129,8 +167,7 @@ class PlanResult:
     found: bool
     plan: Plan | None
     reason: str
-    task: str
-    formula: str
+    task: Task
     method: str
     cost_kind: str
     heuristic: str
@@ -139,9 +176,17 @@ class PlanResult:
     expanded: int
     seconds: float
     labels: object
-    dfa_states: int
-    dfa_edges: int
     reachable_dfa_states: tuple = ()
+
+    @property
+    def formula(self):
+        """The task's parsed formula."""
+        return self.task.formula
+
+    @property
+    def dfa(self):
+        """The DFA the product was searched with."""
+        return self.task.dfa
 
     @property
     def cost(self) -> float | None:
@@ -151,21 +196,21 @@ class PlanResult:
     def to_json(self) -> dict:
         """The ``labkit plan --json`` object (keys listed in the issue, plus context)."""
         return {
-            "found": self.found, "task": self.task, "formula": self.formula,
+            "found": self.found, "task": self.task.name, "formula": str(self.formula),
             "method": self.method, "cost_kind": self.cost_kind, "heuristic": self.heuristic,
             "plan": self.plan.to_json() if self.plan is not None else [],
             "cost": self.cost, "abstraction_nodes": self.abstraction_nodes,
             "product_nodes": self.product_nodes, "expanded": self.expanded,
             "seconds": self.seconds, "labels": dict(self.labels),
-            "dfa": {"states": self.dfa_states, "edges": self.dfa_edges},
+            "dfa": {"states": self.dfa.n_states, "edges": self.dfa.n_edges},
             "reason": self.reason, "reachable_dfa_states": list(self.reachable_dfa_states),
         }
 
     def describe(self) -> str:
         """A human summary: the narrated plan, or the reason there is none."""
-        name = f"task {self.task}: " if self.task.isidentifier() else "task: "
+        name = f"task {self.task.name}: " if self.task.name.isidentifier() else "task: "
         head = (f"{name}{self.formula}\n"
-                f"DFA {self.dfa_states} states / {self.dfa_edges} edges; {self.method} search "
+                f"DFA {self.dfa.n_states} states / {self.dfa.n_edges} edges; {self.method} search "
                 f"({self.heuristic if self.method == 'onthefly' else 'networkx Dijkstra'}), "
                 f"{self.cost_kind} cost: {self.product_nodes} product nodes, {self.expanded} "
                 f"expanded, {self.abstraction_nodes} abstraction nodes, {self.seconds * 1e3:.1f} ms")
@@ -177,15 +222,19 @@ class PlanResult:
 
 
 METHODS = ("onthefly", "explicit")
+"""Search methods of :func:`plan_task` (the CLI's ``--method`` choices): on the fly, or the
+paper's explicit product + networkx Dijkstra."""
 HEURISTICS = ("dfa", "distance", "none")
+"""A* heuristics of the on-the-fly search (``--heuristic``): relaxed-DFA distance, plain
+DFA distance, or none (Dijkstra)."""
 
 
-def _plan_from(path, product, cost_kind: str) -> Plan:
+def _plan_from(path, product, cost_kind: str, task: Task) -> Plan:
     nodes = tuple(v for v, _ in path)
     letters = tuple(product.letter(v) for v in nodes)
     run = (product.dfa.initial,) + tuple(z for _, z in path)
     cost = sum(product.edge_cost(u, w) for u, w in zip(nodes, nodes[1:]))
-    return Plan(nodes, run, letters, product.scene.object_names, cost, cost_kind)
+    return Plan(nodes, run, letters, product.scene.object_names, cost, cost_kind, task)
 
 
 def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: str = "unit",
@@ -196,8 +245,9 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
     ----------
     scene : Scene, path or None
         ``None`` → the paper's assistive scene.
-    task : str
-        a task name of the scene (``"task1"``) or a co-safe formula over ``obj@label``.
+    task : str or Task
+        a task name of the scene (``"task1"``), a co-safe formula over ``obj@label``, or a
+        :class:`~labkit.planning.task.Task` of this scene.
     method : {"onthefly", "explicit"}
         search successors as they are generated (stopping at the first accepting node),
         or build the whole product in networkx first and run its Dijkstra (the paper).
@@ -220,22 +270,18 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
     >>> r.found, len(r.plan), r.plan.narration()[-1]
     (True, 5, 'PLACE meat at heat')
     """
-    from labkit.ltl import to_dfa
-    from labkit.planning.product import Product, ProductTooLarge, explicit_product, explicit_search
-    from labkit.planning.search import best_first
-
     if method not in METHODS:
         raise LabkitError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     if heuristic not in HEURISTICS:
         raise LabkitError(f"heuristic must be one of {', '.join(HEURISTICS)}, got {heuristic!r}")
     scene = load_scene(scene)
     t0 = time.perf_counter()
-    formula = scene.resolve_task(task)
-    dfa = to_dfa(formula, exclusive=scene.exclusive_groups())
+    task = task_of(scene, task)
+    dfa = task.dfa
     product = Product(scene, dfa, cost, prune_sinks=(method == "onthefly"))
-    common = dict(task=task, formula=str(formula), method=method, cost_kind=cost,
+    common = dict(task=task, method=method, cost_kind=cost,
                   heuristic=heuristic if method == "onthefly" else "none",
-                  labels=MappingProxyType(scene.label_map), dfa_states=dfa.n_states, dfa_edges=dfa.n_edges)
+                  labels=MappingProxyType(scene.label_map))
     p0 = product.initial()
     proof = None                      # why on-the-fly search need not start, if it need not
 
@@ -276,6 +322,6 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
                       f"accepting: {sorted(dfa.accepting)}")
         return PlanResult(False, None, reason, abstraction_nodes=n_abs, product_nodes=n_prod,
                           expanded=expanded, seconds=seconds, reachable_dfa_states=reachable, **common)
-    return PlanResult(True, _plan_from(path, product, cost), "", abstraction_nodes=n_abs,
+    return PlanResult(True, _plan_from(path, product, cost, task), "", abstraction_nodes=n_abs,
                       product_nodes=n_prod, expanded=expanded, seconds=seconds,
                       reachable_dfa_states=reachable, **common)

@@ -47,12 +47,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from labkit.errors import SceneError
+from labkit.resources import scene_file
 
 INTER = "inter"
 """Name of the intermediate location loc_inter (§3.2): the gripper, and what it holds."""
 
-DEFAULT_SCENE = Path(__file__).resolve().parents[2] / "assets" / "scenes" / "assistive.toml"
-
+DEFAULT_SCENE = scene_file("assistive")
+"""The paper's assistive scene (§4, Figure 5), shipped as package data."""
 
 
 @dataclass(frozen=True)
@@ -123,6 +124,16 @@ class Robot:
         """Position (3,) of the shoulder (joint 2 axis), ``shoulder_height`` above the base."""
         x, y, z = self.base
         return (x, y, z + self.shoulder_height)
+
+    def pose(self):
+        """World pose (4x4 numpy array) of the base: ``base``, turned by ``yaw`` about +z."""
+        import numpy as np
+
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        T = np.eye(4)
+        T[:3, :3] = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+        T[:3, 3] = self.base
+        return T
 
 
 @dataclass(frozen=True)
@@ -239,6 +250,24 @@ class Scene:
         formula = parse(text)
         self.check_propositions(formula.aps, where)
         return formula
+
+    def locate(self, position, margin: float = 0.0) -> str | None:
+        """The location whose region box holds ``position`` (lateral faces shrunk by ``margin``,
+        from 1 cm below the table top to the box's top), or ``None``.
+
+        >>> scene = load_scene()
+        >>> scene.locate((*scene.location("heat").centre[:2], scene.table.top + 0.05))
+        'heat'
+        >>> scene.locate((0.0, 0.0, 2.0)) is None
+        True
+        """
+        x, y, z = position
+        for loc in self.locations:
+            lo, hi = loc.box()
+            if lo[0] + margin <= x <= hi[0] - margin and lo[1] + margin <= y <= hi[1] - margin \
+                    and lo[2] - 0.01 <= z <= hi[2]:
+                return loc.name
+        return None
 
     def with_arrangement(self, initial: dict) -> "Scene":
         """A copy with another initial arrangement (object → location), checked."""
@@ -441,7 +470,7 @@ def _validate(scene: Scene) -> None:
 
 
 def load_scene(path=None) -> Scene:
-    """Load and check a scene file; ``None`` → the paper's scene ``assets/scenes/assistive.toml``.
+    """Load and check a scene file; ``None`` → the paper's scene (:data:`DEFAULT_SCENE`).
 
     Raises
     ------

@@ -150,12 +150,12 @@ def small_product_figure():
     """A product graph small enough to read: 1 object, 2 locations, φ = E o0@b (sinks kept)."""
     import networkx as nx
 
-    from labkit.ltl import to_dfa
+    from labkit.planning.task import task_of
     from labkit.planning.product import Product, explicit_product
     from labkit.planning.scene import make_scene
 
     scene = make_scene(1, 2, labels=["a", "b"])
-    dfa = to_dfa(scene.resolve_task("E o0@b"), exclusive=scene.exclusive_groups())
+    dfa = task_of(scene, "E o0@b").dfa
     product = Product(scene, dfa, "unit", prune_sinks=False)
     P = explicit_product(product)
     p0 = product.initial()

@@ -2,14 +2,18 @@
 
 - :mod:`~labkit.sim.urdf` — the JACO URDF generated from ``labkit.robot.jaco.DH_TABLE``.
 - :mod:`~labkit.sim.world` — the PyBullet world built from a scene.
-- :mod:`~labkit.sim.executor` — a plan executed step by step: HOLD/MOVE by the VFI
-  controller, GRASP/PLACE by the fingers (:func:`motion_phases`, :func:`execute`).
+- :mod:`~labkit.sim.executor` — a plan executed step by step in that world: the reach
+  phases by the VFI controller, GRASP/PLACE by the fingers (:class:`Executor`).
 - :mod:`~labkit.sim.clearance` — the python-fcl clearance monitor.
+- :mod:`~labkit.sim.record` — the per-control-step log of a run (:class:`Execution`).
+- :mod:`~labkit.sim.run` — :func:`execute_plan` (execute and judge a plan),
+  :func:`run_task` (plan, then execute).
 - :mod:`~labkit.sim.camera` — overview and top cameras, GIFs.
-- :mod:`~labkit.sim.run` — :func:`run_task`: plan, execute, judge from the simulator.
+- :mod:`~labkit.sim.files` — ``run.json``, the GIF and the plots of a run (:func:`write_run`).
 - :mod:`~labkit.sim.viz` — the figures (imports matplotlib; not imported here).
 
-The only labkit package that imports pybullet.
+What a step *means* to the controller (phases, goals, parameters, the verdict) is the
+pure-Python layer :mod:`labkit.execution`. The only labkit package that imports pybullet.
 """
 import os as _os
 
@@ -32,8 +36,9 @@ def _import_pybullet_quietly():
 
 
 _import_pybullet_quietly()
-from labkit.sim.executor import CONTROL_PERIOD, Displacement, Execution, Params, execute, motion_phases  # noqa: E402
-from labkit.sim.run import TaskRun, execute_task, parse_displace, run_task  # noqa: E402
+from labkit.sim.executor import Executor, execute  # noqa: E402
+from labkit.sim.files import write_run  # noqa: E402
+from labkit.sim.record import Execution  # noqa: E402
+from labkit.sim.run import Run, execute_plan, run_task  # noqa: E402
 
-__all__ = ["CONTROL_PERIOD", "Displacement", "Execution", "Params", "TaskRun", "execute", "execute_task",
-           "motion_phases", "parse_displace", "run_task"]
+__all__ = ["Execution", "Executor", "Run", "execute", "execute_plan", "run_task", "write_run"]

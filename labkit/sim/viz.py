@@ -27,7 +27,7 @@ def scene_snapshot(view: str = "overview", scene=None, size=None):
     from labkit.sim.camera import snapshot
     from labkit.sim.world import build_world
 
-    world = build_world(load_scene(scene) if not hasattr(scene, "objects") else scene)
+    world = build_world(load_scene(scene))
     try:
         for _ in range(20):  # let the objects settle on the table
             world.step()
@@ -38,9 +38,9 @@ def scene_snapshot(view: str = "overview", scene=None, size=None):
 
 @lru_cache(maxsize=4)
 def _task_run(task: str):
-    from labkit.sim.run import execute_task
+    from labkit.sim.run import run_task
 
-    return execute_task(None, task, frame_every=10 ** 9, frame_size=_size(), progress=False)
+    return run_task(None, task, frame_every=10 ** 9, frame_size=_size(), progress=False)
 
 
 def run_image(run):
@@ -71,9 +71,9 @@ REACTIVITY_TASK, REACTIVITY_DISPLACE = "E salad@pers", "salad:-0.04,0.04@200"
 
 @lru_cache(maxsize=1)
 def _reactivity_run():
-    from labkit.sim.run import execute_task
+    from labkit.sim.run import run_task
 
-    return execute_task(None, REACTIVITY_TASK, displace=REACTIVITY_DISPLACE, frame_every=10 ** 9,
+    return run_task(None, REACTIVITY_TASK, displace=REACTIVITY_DISPLACE, frame_every=10 ** 9,
                         frame_size=_size(), progress=False)
 
 

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from labkit.control.scene import base_pose  # the one definition of the base pose
 from labkit.errors import SimulationError
-from labkit.robot.jaco import jaco
-from labkit.sim.urdf import FINGER_Q_MAX, URDF_PATH
+from labkit.robot.jaco import Q_HOME, jaco
+from labkit.robot.shapes import FINGER_Q_MAX
+from labkit.sim.urdf import URDF_PATH
 
 #: Physics time step (s); the executor's control period is a whole number of these.
 TIME_STEP = 0.01
@@ -185,7 +185,7 @@ def build_world(scene, arrangement: dict | None = None, q=None, person: bool = T
         bodies[obj.name] = body
     if person and scene.person is not None:
         _person(client, scene.person, scene.person_yaw)
-    T = base_pose(scene)
+    T = scene.robot.pose()
     quat = p.getQuaternionFromEuler((0.0, 0.0, scene.robot.yaw))
     if not URDF_PATH.exists():
         raise SimulationError(f"robot asset {URDF_PATH} is missing: run python -m labkit.sim.urdf")
@@ -210,9 +210,7 @@ def home_configuration(scene) -> np.ndarray:
     (steps clipped to 0.2 rad),
     so it is the same every run.
     """
-    from labkit.robot.jaco import Q_HOME
-
-    arm = jaco(base=base_pose(scene))
+    arm = jaco(base=scene.robot.pose())
     target = np.asarray(scene.inter, float)
     q = Q_HOME.copy()
     for _ in range(200):

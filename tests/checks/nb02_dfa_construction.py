@@ -8,11 +8,11 @@ from collections import deque
 from labkit.grading.checks import case, describe, each, exercise, same_formula
 from labkit.ltl import (FALSE, TRUE, And, Finally, Next, Not, Or, Prop, Until, all_letters, from_edges, holds,
                         minimize, parse, progress, to_dfa)
+from labkit.paper import FIG3, PHI2
 
 NOTEBOOK = "02_dfa_construction.ipynb"
-PAPER = ["E(pmh & psp & X E pmp)", "E p0 & E p1 & E p2", "a U b", "X true", "X X a", "F a & !b U c"]
-TASK2 = ("F(book@book & !salad@pers & !meat@heat & X F(book@book & F salad@pers & F meat@heat & "
-         "X F(book@book & salad@pers & X F(salad@pers & meat@pers))))")
+PAPER = ["E(pmh & psp & X E pmp)", FIG3, "a U b", "X true", "X X a", "F a & !b U c"]
+TASK2 = PHI2
 
 
 def _word(word) -> str:

@@ -7,7 +7,7 @@ import math
 from labkit.grading.checks import case, describe, each, exercise, unordered
 from labkit.grading.wire import Table
 from labkit.ltl import to_dfa
-from labkit.planning import Product, best_first, explicit_product, load_scene, make_scene
+from labkit.planning import Product, best_first, explicit_product, load_scene, make_scene, task_of
 from labkit.planning.abstraction import Node, initial_node, star, successors
 from labkit.planning.plan import narrate
 
@@ -120,7 +120,7 @@ def search(rng):
         args, want = graph_case(adjacency, goals, names(0))
         yield case(f"a random graph of {n} nodes #{i}", f, *args, expect=want, compare=shortest)
     tiny = make_scene(2, 3, labels=["a", "b", "c"])
-    product = Product(tiny, to_dfa(tiny.resolve_task("E(o1@c & X E o0@b)"), exclusive=tiny.exclusive_groups()), "unit")
+    product = Product(tiny, task_of(tiny, "E(o1@c & X E o0@b)").dfa, "unit")
     P = explicit_product(product)
     adjacency = {p: [(q, 1.0) for q in P.successors(p)] for p in P.nodes}
     args, want = graph_case(adjacency, {p for p in P.nodes if product.is_accepting(p)}, product.initial())

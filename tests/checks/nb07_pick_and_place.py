@@ -1,8 +1,8 @@
 """Hidden checks of notebook 07 (pick and place on the simulated JACO): the phases that
-execute a plan step, against :func:`labkit.sim.executor.motion_phases`, and the
+execute a plan step, against :func:`labkit.execution.phases.motion_phases`, and the
 student's own co-safe task, judged by meaning against the task statement's formula."""
 from labkit.grading.checks import case, each, exercise, raises, same_formula, value
-from labkit.sim.executor import motion_phases
+from labkit.execution import motion_phases
 
 NOTEBOOK = "07_pick_and_place.ipynb"
 
@@ -11,7 +11,7 @@ def reference_phases(action, ee):
     return [(ph.kind, ph.height) for ph in motion_phases(action, ee)]
 
 
-@exercise("07-phases", points=3, reference={"step_phases": "labkit.sim.executor:motion_phases"})
+@exercise("07-phases", points=3, reference={"step_phases": "labkit.execution.phases:motion_phases"})
 def phases(rng):
     f = "step_phases"
     for action, ee in [("MOVE", "inter"), ("HOLD", "pers-2"), ("GRASP", "prep"), ("PLACE", "heat")]:

@@ -87,12 +87,11 @@ BESIDE = [((-0.62, 0.30), "heat"), ((-0.40, 0.30), "heat"), ((0.62, 0.30), "cool
 
 def test_the_hand_slides_around_objects_in_its_way(paper, capfd):
     from labkit.control import Goal, Region
-    from labkit.control.scene import object_cylinders
 
     ctl, top = Controller(paper.arm, eta=ETA), paper.top
     for start, target in BESIDE:
         pre = Goal(Region([*start, top + 0.1], [0.05, 0.05, 0.2]), top + 0.06, paper.keep_out,
-                   object_cylinders(paper.scene))
+                   paper.cylinders())
         q0 = simulate(ctl, paper.q_ready, pre, T, until=reached(pre, 0.0))["q"][-1]
         goal = paper.goal(target, top + 0.06)
         log = simulate(ctl, q0, goal, T, dt=DT, until=reached(goal, 0.0))

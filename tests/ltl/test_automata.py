@@ -8,18 +8,15 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from labkit.errors import AutomatonError, NotCoSafeError
+from labkit.paper import FIG3, FORMULAS, PHI1, PHI2, PHI2_OBJECTS, SIZES
 from labkit.ltl import (
     DFA, Not, Prop, all_letters, all_words, conj, disj, from_edges, holds, minimize, neg,
     parse, random_formula, to_dfa,
 )
 from labkit.ltl.syntax import And, Or
 
-PHI1 = "E(meat@heat & salad@pers & X E meat@pers)"
-PHI2 = ("E(book@book & !salad@pers & !meat@heat & X E(book@book & E salad@pers & E meat@heat"
-        " & X E(book@book & salad@pers & X E(salad@pers & meat@pers))))")
-FIG3 = "E p0 & E p1 & E p2"
 SHORT = {"pmh": "meat@heat", "psp": "salad@pers", "pmp": "meat@pers", "pob": "book@book"}
-OBJECTS = [["meat@heat", "meat@pers"], ["salad@pers"], ["book@book"]]
+OBJECTS = PHI2_OBJECTS
 
 # DESIGN.md, "Facts to build on": the transition tables of phi1 and phi2 (accepting last)
 TABLE1 = {(0, 0): "!pmh | !psp", (0, 1): "pmh & psp", (1, 1): "!pmp", (1, 2): "pmp", (2, 2): "true"}
@@ -89,8 +86,7 @@ def isomorphism(table, accepting, dfa):
 
 
 @pytest.mark.parametrize("formula, exclusive, states, edges", [
-    (PHI1, None, 3, 5), (PHI2, None, 8, 20), (FIG3, None, 8, 27),
-    (PHI2, OBJECTS, 8, 19), (FIG3, [["p0", "p1", "p2"]], 8, 20),
+    (*FORMULAS[name], *SIZES[name]) for name in FORMULAS] + [
     ("a U b", None, 3, 5), ("F a", None, 2, 3), ("true", None, 2, 2), ("false", None, 1, 1),
 ])
 def test_state_and_edge_counts(formula, exclusive, states, edges):

@@ -6,7 +6,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Circle, FancyArrowPatch  # noqa: E402
 
 from labkit.ltl import to_dfa  # noqa: E402
-from labkit.ltl.draw import FIGURES, PHI2, draw_dfa, short_names  # noqa: E402
+from labkit.ltl.draw import FIGURES, draw_dfa, short_names  # noqa: E402
+from labkit.paper import PHI2  # noqa: E402
 
 
 def test_drawing_shows_states_acceptance_and_guards():

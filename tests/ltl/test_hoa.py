@@ -2,7 +2,7 @@
 import pytest
 
 from labkit.errors import AutomatonError
-from labkit.ltl import all_words, from_hoa, to_dfa
+from labkit.ltl import all_words, from_hoa, to_dfa, to_hoa
 
 SPOT_AUB = """HOA: v1
 name: "a U b"
@@ -30,7 +30,7 @@ State: 1
 ])
 def test_round_trip(formula, exclusive):
     dfa = to_dfa(formula, exclusive=exclusive)
-    back = from_hoa(dfa.to_hoa())
+    back = from_hoa(to_hoa(dfa))
     assert (back.ap, back.n_states, back.n_edges, back.initial, back.accepting, back.exclusive) == (
         dfa.ap, dfa.n_states, dfa.n_edges, dfa.initial, dfa.accepting, dfa.exclusive)
     assert back.edges == dfa.edges and back.formula == dfa.formula

@@ -4,7 +4,7 @@ import json
 import pytest
 
 from labkit.cli import main
-from labkit.planning import GRASP, HOLD, MOVE, PLACE, load_scene, plan_task
+from labkit.planning import GRASP, HOLD, MOVE, PLACE, load_scene, plan_task, task_of
 
 KEYS = {"plan", "cost", "abstraction_nodes", "product_nodes", "expanded", "seconds", "labels", "dfa"}
 STEP_KEYS = {"action", "ee", "held", "arrangement", "dfa_state"}
@@ -32,9 +32,8 @@ def test_plan_structure(task1):
 
 
 def task1_dfa_accepting():
-    from labkit.ltl import to_dfa
     s = load_scene()
-    return to_dfa(s.resolve_task("task1"), exclusive=s.exclusive_groups()).accepting
+    return task_of(s, "task1").dfa.accepting
 
 
 def test_narration(task1):

@@ -3,12 +3,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from labkit.ltl import holds, to_dfa
+from labkit.ltl import holds
 from labkit.planning.abstraction import abstraction
 from labkit.planning.plan import plan_task
 from labkit.planning.product import Product, explicit_product
 from labkit.planning.scene import load_scene, make_scene
 from labkit.planning.search import best_first
+from labkit.planning.task import task_of
 from labkit.planning.validate import replay
 
 METHODS = [("explicit", "none"), ("onthefly", "none"), ("onthefly", "distance"), ("onthefly", "dfa")]
@@ -18,8 +19,8 @@ def check_plan(scene, result):
     """A found plan is physical, its DFA run is the DFA's, its word satisfies the formula."""
     plan = result.plan
     assert replay(scene, plan.nodes) == []
-    formula = scene.resolve_task(result.task)
-    dfa = to_dfa(formula, exclusive=scene.exclusive_groups())
+    formula, dfa = result.formula, result.dfa           # the automaton the product was searched with
+    assert plan.task is result.task
     assert dfa.run(plan.letters) == list(plan.dfa_run)
     assert dfa.accepts(plan.letters)
     assert holds(formula, plan.letters)                     # independent of the DFA
@@ -96,7 +97,7 @@ def test_heuristics_are_admissible_on_every_reached_node():
 
     scene = make_scene(2, 4, labels=["a", "b", "b", "c"])
     for text in ["E(o0@b & X E o1@b)", "(!o1@a U o0@c) & E o1@c", "E(o1@b & X E(o0@b & X o0@b)) & E o1@a"]:
-        dfa = to_dfa(scene.resolve_task(text), exclusive=scene.exclusive_groups())
+        dfa = task_of(scene, text).dfa
         for cost in ("unit", "metric"):
             product = Product(scene, dfa, cost, prune_sinks=False)
             P = explicit_product(product)
@@ -130,7 +131,7 @@ def test_node_budget_stops_the_search():
 
 def test_search_on_explicit_graph_equals_networkx():
     scene = make_scene(2, 3)
-    dfa = to_dfa(scene.resolve_task("E(o0@l2 & X E o1@l0)"))
+    dfa = task_of(scene, "E(o0@l2 & X E o1@l0)").dfa
     product = Product(scene, dfa, "unit", prune_sinks=False)
     P = explicit_product(product)
     mine = best_first(product.initial(), lambda p: [(q, d["cost"]) for q, d in P[p].items()],
@@ -159,7 +160,7 @@ def test_heuristics_admissible_on_random_scenes_and_tasks(case, cost):
     import networkx as nx
 
     scene, formula = case
-    dfa = to_dfa(scene.resolve_task(formula), exclusive=scene.exclusive_groups())
+    dfa = task_of(scene, formula).dfa
     product = Product(scene, dfa, cost, prune_sinks=False)
     P = explicit_product(product)
     acc = [p for p in P if product.is_accepting(p)]
@@ -176,10 +177,10 @@ def test_relaxation_too_large_falls_back_to_dfa_distance():
 
     scene = make_scene(8, 9)
     task = " & ".join(f"E o{i}@l{i + 1}" for i in range(8))       # 256 DFA states
-    dfa = to_dfa(scene.resolve_task(task), exclusive=scene.exclusive_groups())
+    dfa = task_of(scene, task).dfa
     product = Product(scene, dfa)
     assert relaxed_distances(product) is None
     p0 = product.initial()
     assert product.heuristic("dfa")(p0) == product.heuristic("distance")(p0) == 1   # one letter can do it
-    small = Product(make_scene(2, 3), to_dfa(make_scene(2, 3).resolve_task("E o0@l2")))
+    small = Product(make_scene(2, 3), task_of(make_scene(2, 3), "E o0@l2").dfa)
     assert relaxed_distances(small, max_states=10) is None and relaxed_distances(small) is not None

@@ -17,7 +17,7 @@ def test_paper_scene_contents():
     assert [loc.label for loc in s.locations].count("pers") == 2
     assert s.labels == ("book", "cool", "heat", "pen", "pers", "prep", "wait")
     assert dict(s.initial) == {"meat": "prep", "salad": "wait", "book": "pers-1", "pen": "pen"}
-    assert set(s.tasks) == {"task1", "task2"}
+    assert set(s.tasks) == {"task1", "task2", "task2_tightened"}
     assert len(s.walls) == 2 and s.table.top == pytest.approx(0.75)
     for loc in s.locations:  # every region on the table top, inside the reach
         assert loc.centre[2] == pytest.approx(s.table.top)
@@ -111,3 +111,12 @@ def test_bad_scene_names_the_field(old, new, message):
 def test_missing_file():
     with pytest.raises(SceneError, match="cannot read"):
         load_scene("/nonexistent/scene.toml")
+
+
+def test_the_scene_tasks_are_the_papers_formulas():
+    from labkit.ltl import parse
+    from labkit.paper import PHI1, PHI2, PHI2_TIGHTENED
+
+    s = load_scene()
+    for name, text in (("task1", PHI1), ("task2", PHI2), ("task2_tightened", PHI2_TIGHTENED)):
+        assert s.resolve_task(name) == parse(text), name

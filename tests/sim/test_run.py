@@ -8,12 +8,11 @@ import pytest
 from PIL import Image
 
 from labkit.errors import LabkitError, SceneError, SimulationError
-from labkit.planning import load_scene
-from labkit.planning.plan import plan_task
+from labkit.execution import Params, PlanStepError, motion_phases, parse_displace
+from labkit.planning import load_scene, plan_task
 from labkit.robot.jaco import jaco
-from labkit.sim import Params, execute, execute_task, motion_phases, parse_displace
-from labkit.sim.executor import locate
-from labkit.sim.world import base_pose, build_world
+from labkit.sim import Executor, execute, execute_plan, run_task
+from labkit.sim.world import build_world
 
 
 @pytest.fixture(scope="module")
@@ -23,7 +22,7 @@ def scene():
 
 @pytest.fixture(scope="module", params=["task1", "task2"])
 def paper_run(request):
-    return execute_task(None, request.param, progress=False)
+    return run_task(None, request.param, progress=False)
 
 
 def test_plan_steps_map_to_controller_goals():
@@ -32,21 +31,24 @@ def test_plan_steps_map_to_controller_goals():
     assert kinds("HOLD", "heat") == [("reach", "travel")]
     assert kinds("GRASP", "prep") == [("reach", "grasp"), ("close", None), ("reach", "travel")]
     assert kinds("PLACE", "heat") == [("reach", "place"), ("open", None), ("reach", "travel")]
-    with pytest.raises(SimulationError, match="only at locations"):
+    with pytest.raises(PlanStepError, match="only at locations"):
         motion_phases("GRASP", "inter")
 
 
 def test_paper_task_succeeds_as_judged_by_the_simulator(paper_run, scene):
     report, ex = paper_run.report, paper_run.execution
-    plan = paper_run.plan_result.plan
+    plan = paper_run.plan
     assert report["success"] and report["completed"] and report["error"] is None
+    assert report["failure_reasons"] == [] and paper_run.verdict.success
+    # the run was judged with the very DFA the plan was searched with
+    assert plan is paper_run.planning.plan and plan.task.dfa is paper_run.planning.dfa
     assert [s["status"] for s in report["steps"]] == ["done"] * len(plan)
     # the observed letters drive the DFA through the same states as the plan
     assert report["trace_accepted"] and report["observed_dfa_run"] == report["planned_dfa_run"]
     # final positions, read back from the simulator's log, lie in the planned regions
-    final = dict(zip(plan.objects, plan.nodes[-1].arrangement))
+    final = plan.final_arrangement
     for j, name in enumerate(ex.object_names):
-        assert locate(scene, ex.objects[-1, j]) == final[name]
+        assert scene.locate(ex.objects[-1, j]) == final[name]
     assert report["final_arrangement"] == final
 
 
@@ -62,8 +64,8 @@ def test_paper_task_keeps_clear_and_within_limits(paper_run):
 
 
 def test_held_object_travels_with_the_gripper(paper_run, scene):
-    ex, plan = paper_run.execution, paper_run.plan_result.plan
-    arm = jaco(base=base_pose(scene))
+    ex, plan = paper_run.execution, paper_run.plan
+    arm = jaco(base=scene.robot.pose())
     for k, node in enumerate(plan.nodes[1:], start=1):
         if node.action != "HOLD":
             continue
@@ -77,7 +79,7 @@ def test_held_object_travels_with_the_gripper(paper_run, scene):
 
 def test_displaced_object_is_followed_and_the_run_succeeds(scene):
     # the salad is pushed 4 cm in x and y while the arm is on its way to it
-    run = execute_task(None, "E salad@pers", displace="salad:-0.04,0.04@200", progress=False)
+    run = run_task(None, "E salad@pers", displace="salad:-0.04,0.04@200", progress=False)
     report, ex = run.report, run.execution
     assert report["success"] and report["displace"]["applied"]
     wait = np.array(scene.location("wait").centre[:2])
@@ -109,8 +111,9 @@ def test_a_step_that_cannot_finish_times_out_with_a_clear_error(scene):
             execute(world, plan, Params(timeout=0.5), raise_on_failure=True)
     finally:
         world.close()
-    report = execute_task(scene, "E meat@heat", params=Params(timeout=0.5), progress=False).report
+    report = execute_plan(scene, plan, params=Params(timeout=0.5), progress=False).report
     assert not report["success"] and "not reached within 0.5 s" in report["error"]
+    assert report["failure_reasons"][0].startswith("not every step completed: step 1 (MOVE inter -> prep)")
     assert report["steps"][0]["status"] == "failed"
 
 
@@ -147,33 +150,32 @@ def test_cli_run_writes_report_gif_and_plots(tmp_path):
 
 def test_displacing_the_held_object_fails_the_run_with_a_clear_message():
     # control step 1300 (13 s) falls in "HOLD meat from prep to inter"
-    report = execute_task(None, "E meat@heat", displace="meat:0.02,0@1300", progress=False).report
+    report = run_task(None, "E meat@heat", displace="meat:0.02,0@1300", progress=False).report
     assert not report["success"] and not report["completed"]
     assert "it is in the gripper at control step 1300" in report["error"]
 
 
 def test_goal_cylinders_come_from_the_simulator_not_the_plan(scene):
-    from labkit.control import Controller
-    from labkit.sim.executor import _Run, Phase
-    from labkit.sim.world import home_configuration
+    from labkit.execution import Phase
 
+    plan = plan_task(scene, "E meat@heat").plan
     world = build_world(scene)
     try:
         world.move_object("pen", 0.03, -0.02)
         world.step()
-        run = _Run(world, Params(), Controller(jaco(base=base_pose(scene))), 0, (320, 240), None)
-        run.q = home_configuration(scene)
-        goal = run.goal(Phase("reach", "travel"), "heat", run.object_poses(), None, set())
+        executor = Executor(world)
+        goal = executor.goal(Phase("reach", "travel"), plan.steps[4], None)  # HOLD meat to heat
         axes = {c.name: c.axis.point[:2] for c in goal.cylinders}
         pen = np.array(scene.location("pen").centre[:2]) + (0.03, -0.02)
         assert set(axes) == set(scene.object_names) and np.allclose(axes["pen"], pen, atol=1e-3)
-        assert goal.region.name == "heat" and goal.height == pytest.approx(scene.table.top + 0.20)
+        assert plan.steps[4].ee == "heat" and goal.region.name == "heat"
+        assert goal.height == pytest.approx(scene.table.top + 0.20)
     finally:
         world.close()
 
 
 def test_another_arrangement_and_task_run_too(scene):
     moved = scene.with_arrangement({"meat": "cool", "salad": "prep", "book": "pen", "pen": "pers-2"})
-    report = execute_task(moved, "E(pen@heat & book@book)", progress=False).report
+    report = run_task(moved, "E(pen@heat & book@book)", progress=False).report
     assert report["success"], report["error"]
     assert report["final_arrangement"]["pen"] == "heat" and report["final_arrangement"]["book"] == "book"

@@ -4,6 +4,7 @@ import pybullet as p
 import pytest
 
 from labkit.robot.jaco import jaco
+from labkit.robot import shapes
 from labkit.sim import urdf
 
 
@@ -63,7 +64,7 @@ def test_frames_and_jacobian_match_labkit_over_random_configurations(robot):
 
 
 def test_fingers_open_and_close():
-    tip_open = urdf.finger_points(0.0)[2]
-    tip_closed = urdf.finger_points(urdf.FINGER_Q_MAX)[2]
+    tip_open = shapes.finger_points(0.0)[2]
+    tip_closed = shapes.finger_points(shapes.FINGER_Q_MAX)[2]
     # open: the tip leans outward; closed: it crosses towards (past) the approach axis
-    assert tip_open[0] > 0.02 and tip_closed[0] + urdf.FINGER_RADIUS < 0.0
+    assert tip_open[0] > 0.02 and tip_closed[0] + shapes.FINGER_RADIUS < 0.0

@@ -6,8 +6,8 @@ from labkit.planning import load_scene
 from labkit.robot.jaco import jaco
 from labkit.sim import camera
 from labkit.sim.clearance import GRIPPER_LINKS, ClearanceMonitor
-from labkit.sim.urdf import link_shapes
-from labkit.sim.world import base_pose, build_world, home_configuration
+from labkit.robot.shapes import link_shapes
+from labkit.sim.world import build_world, home_configuration
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +34,7 @@ def test_objects_rest_on_the_table_in_their_regions(scene, world):
 
 def test_home_configuration_puts_the_gripper_down_at_inter(scene, world):
     q = home_configuration(scene)
-    T = jaco(base=base_pose(scene)).ee_pose(q)
+    T = jaco(base=scene.robot.pose()).ee_pose(q)
     assert T[:3, 3] == pytest.approx(scene.inter, abs=1e-9)
     assert T[:3, 2] == pytest.approx([0, 0, -1], abs=1e-9)
     # the simulator agrees with labkit's kinematics on the robot's base pose

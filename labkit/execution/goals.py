@@ -1,0 +1,162 @@
+"""Controller goals from a scene and where its objects are now (paper §3.3, eq. 3-6).
+
+One definition of the constraint set of a motion, used by notebook 06's kinematic loop
+and by the simulator alike (the simulator passes the object positions it reads back at
+every control step, so a moved object is avoided and a displaced one followed):
+
+- the task error is the signed distance of the end effector to a horizontal plane at the
+  goal height (:func:`phase_height`);
+- the target location's region box (shrunk by the footprint of a carried object, so the
+  object stays inside) gives four lateral keep-in planes; ``inter`` is a small box around
+  its point; a grasp's region is a small box around the object to grasp, where it is;
+- the table top and the inner face of every wall are keep-out planes, moved out by the
+  end effector's safe distance (:func:`keep_out_planes`);
+- every object neither held nor being grasped is a vertical semi-infinite cylinder
+  (Figure 4): radius = half the diagonal of its footprint plus the gripper's reach (or the
+  carried object's) plus ``d_safe``, cut by a plane above its top by the depth the
+  fingertips (or the carried object) reach below the end effector, plus ``d_safe``.
+
+Positions are object centres (3,), in m; :func:`arrangement_positions` gives them for an
+arrangement of the abstraction (each object resting on the table at its location's
+centre), when there is no simulator to read them from.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from labkit.control import Cylinder, Goal, Plane, Region
+from labkit.execution.params import Params
+from labkit.execution.phases import Phase
+from labkit.planning import INTER, Scene
+from labkit.robot.shapes import FINGERTIP_DEPTH, GRIPPER_RADIUS
+
+#: Side of the box around ``inter``'s point, and of a grasp's box around the object (m).
+INTER_BOX, GRASP_BOX = 0.06, 0.024
+
+
+def footprint(size) -> float:
+    """Half the diagonal of a box's horizontal footprint (m): the radius of a circle around it."""
+    return 0.5 * float(np.hypot(size[0], size[1]))
+
+
+def arrangement_positions(scene: Scene, arrangement=None) -> dict:
+    """Object -> centre (3,) when each rests on the table at its location's centre.
+
+    ``arrangement``: object -> location (default ``scene.initial``); objects at ``inter``
+    (in the gripper) are left out.
+    """
+    arrangement = dict(scene.initial if arrangement is None else arrangement)
+    top = scene.table.top
+    out = {}
+    for name, at in arrangement.items():
+        if at is None or at == INTER:
+            continue
+        x, y, _ = scene.location(at).centre
+        out[name] = np.array([x, y, top + scene.object(name).size[2] / 2])
+    return out
+
+
+def keep_out_planes(scene: Scene, params: Params = Params()) -> tuple:
+    """The table top (normal up) and each wall's face towards the table centre, moved out so
+    that the end effector keeps ``table_margin`` / ``wall_margin`` (``d_safe`` included)."""
+    top = scene.table.top
+    planes = [Plane.horizontal(top + params.table_margin - params.d_safe, "table")]
+    centre_xy = np.array(scene.table.centre[:2], dtype=float)
+    for wall in scene.walls:
+        centre, size = np.array(wall.centre, dtype=float), np.array(wall.size, dtype=float)
+        axis = int(np.argmin(size[:2]))  # a wall is thin along x or y
+        normal = np.zeros(3)
+        normal[axis] = np.sign(centre_xy[axis] - centre[axis]) or 1.0
+        face = centre + normal * size[axis] / 2
+        planes.append(Plane.through(face + normal * (params.wall_margin - params.d_safe), normal, wall.name))
+    return tuple(planes)
+
+
+def obstacle_cylinders(scene: Scene, positions: dict, skip=(), held: str | None = None, offset: float = 0.0,
+                       params: Params = Params()) -> tuple:
+    """One cylinder (eq. 4-6) per object of ``positions`` not in ``skip`` and not ``held``.
+
+    ``offset`` is the height of the end effector above the carried object's bottom: what
+    reaches lowest below the end effector, the fingertips or the carried object, sets the
+    cutting plane; the wider of the open gripper and the carried object sets the reach.
+    """
+    held_size = scene.object(held).size if held else None
+    reach_out = max(GRIPPER_RADIUS, footprint(held_size) if held_size else 0.0)
+    below = max(FINGERTIP_DEPTH, offset if held else 0.0)
+    out = []
+    for name, c in positions.items():
+        if name in skip or name == held:
+            continue
+        size = scene.object(name).size
+        out.append(Cylinder.vertical(c[:2], footprint(size) + reach_out + params.d_safe,
+                                     c[2] + size[2] / 2 + below + params.d_safe, name))
+    return tuple(out)
+
+
+def location_goal(scene: Scene, location: str, height: float, positions: dict, *, held: str | None = None,
+                  offset: float = 0.0, skip=(), params: Params = Params()) -> Goal:
+    """The goal of taking the end effector (and ``held``) to ``location`` at ``height`` (m).
+
+    The region is the location's box, each half side shrunk by the carried object's
+    footprint (never below ``d_safe`` + 1 cm), or a small box around ``inter``'s point.
+    Cylinders: every object of ``positions`` except ``held`` and ``skip``.
+
+    >>> from labkit.planning import load_scene
+    >>> scene = load_scene()
+    >>> goal = location_goal(scene, "heat", scene.table.top + 0.2, arrangement_positions(scene))
+    >>> goal.region.name, [c.name for c in goal.cylinders], [p.name for p in goal.keep_out]
+    ('heat', ['meat', 'salad', 'book', 'pen'], ['table', 'back', 'left'])
+    """
+    if location == INTER:
+        region = Region(scene.inter, (INTER_BOX,) * 3, INTER)
+    else:
+        loc = scene.location(location)
+        room = np.array(loc.extents[:2]) - (footprint(scene.object(held).size) if held else 0.0)
+        room = np.maximum(room, params.d_safe + 0.01)
+        x, y, z = loc.centre
+        region = Region((x, y, z + loc.size[2] / 2), (2 * room[0], 2 * room[1], loc.size[2]), loc.name)
+    return Goal(region, height, keep_out_planes(scene, params),
+                obstacle_cylinders(scene, positions, skip, held, offset, params))
+
+
+def grasp_height(scene: Scene, target: str, params: Params = Params()) -> float:
+    """End-effector height (m) to close the fingers on ``target``: at its middle or 2.5 cm
+    below its top, whichever is higher, and never so low that the open fingertips or the
+    hand come near the table."""
+    top, h = scene.table.top, scene.object(target).size[2]
+    return max(top + h / 2, top + h - 0.025, top + params.table_margin + 0.004, top + FINGERTIP_DEPTH + 0.006)
+
+
+def phase_height(scene: Scene, phase: Phase, target: str | None = None, offset: float = 0.0,
+                 params: Params = Params()) -> float:
+    """The goal height (m) of a reach phase: ``inter``'s point, the travel height, the grasp
+    height of ``target``, or the place height (the carried object's bottom ``release_gap``
+    above the table, with the end effector ``offset`` above that bottom)."""
+    top = scene.table.top
+    if phase.height == "inter":
+        return float(scene.inter[2])
+    if phase.height == "travel":
+        return top + params.travel
+    if phase.height == "grasp":
+        return grasp_height(scene, target, params)
+    if phase.height == "place":
+        return top + params.release_gap + offset
+    raise ValueError(f"not a reach phase: {phase}")
+
+
+def reach_goal(scene: Scene, phase: Phase, ee: str, positions: dict, *, target: str | None = None,
+               held: str | None = None, offset: float = 0.0, params: Params = Params()) -> Goal:
+    """The controller goal of a reach phase of a step at location ``ee``.
+
+    ``target`` is the object the step acts on (grasped, carried or placed: no cylinder),
+    ``held`` the object in the gripper now, ``offset`` the end effector's height above the
+    held object's bottom. A grasp's region is a small box around ``target`` where it is.
+    """
+    height = phase_height(scene, phase, target, offset, params)
+    skip = {target} if target else set()
+    if phase.height != "grasp":
+        return location_goal(scene, ee, height, positions, held=held, offset=offset, skip=skip, params=params)
+    x, y, _ = positions[target]
+    region = Region((x, y, scene.table.top), (GRASP_BOX, GRASP_BOX, 0.05), f"{target}@{ee}")
+    return Goal(region, height, keep_out_planes(scene, params),
+                obstacle_cylinders(scene, positions, skip, held, offset, params))

@@ -1,0 +1,102 @@
+"""The verdict of a run, from what was observed (paper §3.2: the plan's word must be accepted).
+
+A run is judged on what the simulator (or any executor) *observed*, never on what the
+plan promised: the arrangement of the objects at the start and at the end of every plan
+step, read from where the objects are. Their letters (one letter function:
+:func:`labkit.planning.letter_function`) form the observed word, which the task's DFA —
+the one the plan was searched with — must accept. ``success`` also needs every step
+completed, the final arrangement the plan's, no negative clearance and no joint limit
+exceeded; :meth:`Verdict.reasons` says in words what failed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from labkit.planning import letter_function
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """``completed`` (every step done), the observed ``word`` (v0's letter first) and the
+    DFA ``dfa_run`` over it, ``trace_accepted``, the ``final`` and ``planned_final``
+    arrangements, ``min_clearance`` (m, ``None`` if nothing was measured), ``limits_ok``
+    and ``error`` (the failed step's message, if any)."""
+
+    completed: bool
+    word: tuple
+    dfa_run: tuple
+    trace_accepted: bool
+    final: dict
+    planned_final: dict
+    min_clearance: float | None
+    limits_ok: bool
+    error: str | None = None
+
+    @property
+    def arrangement_matches(self) -> bool:
+        """True iff every object ended where the plan put it."""
+        return self.final == self.planned_final
+
+    @property
+    def success(self) -> bool:
+        """All of: completed, trace accepted, final arrangement as planned, clear, within limits."""
+        return not self.reasons()
+
+    def reasons(self) -> list:
+        """Why the run is not a success, one sentence each (empty for a success)."""
+        out = []
+        if not self.completed:
+            out.append(f"not every step completed: {self.error}" if self.error else "not every step completed")
+        elif not self.trace_accepted:
+            out.append(f"the observed word is not accepted by the task's DFA (run {list(self.dfa_run)})")
+        for name in self.planned_final:
+            if self.final.get(name) != self.planned_final[name]:
+                out.append(f"{name} ended in {self.final.get(name)}, the plan put it in {self.planned_final[name]}")
+        if self.min_clearance is not None and self.min_clearance < 0.0:
+            out.append(f"the robot touched an obstacle (min clearance {self.min_clearance * 1000:.1f} mm)")
+        if not self.limits_ok:
+            out.append("a joint position or velocity limit was exceeded")
+        return out
+
+
+def judge(plan, scene, observed, *, completed: bool, min_clearance=None, limits_ok: bool = True,
+          error: str | None = None) -> Verdict:
+    """Judge a run of ``plan`` in ``scene`` from the ``observed`` arrangements.
+
+    Parameters
+    ----------
+    observed : list of dict
+        object -> location (``inter`` when held, ``None`` when in no region) at the start
+        of the run, then at the end of every executed step.
+    completed : bool
+        every step of the plan finished.
+    min_clearance : float or None
+        smallest clearance of the run (m).
+    """
+    objects = scene.object_names
+    letter = letter_function(plan.task.aps, objects, scene.label_map)
+    word = tuple(letter(tuple(a.get(o) for o in objects)) for a in observed)
+    dfa = plan.task.dfa
+    final = dict(observed[-1]) if observed else plan.initial_arrangement
+    return Verdict(bool(completed), word, tuple(dfa.run(word)), bool(completed and dfa.accepts(word)), final,
+                   plan.final_arrangement, min_clearance, bool(limits_ok), error)
+
+
+def limit_report(arm, q, qd) -> dict:
+    """Joint position and velocity limits over the commanded motion (``q``, ``qd``: steps × n).
+
+    ``limits_ok``, ``max_speed_ratio`` (largest |q̇_i| / q̇_max,i) and
+    ``joint_limit_margin_rad`` (closest approach to a finite position limit; ``None``
+    for an empty run).
+    """
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    if not len(q):
+        return {"limits_ok": True, "max_speed_ratio": 0.0, "joint_limit_margin_rad": None}
+    ratio = float(np.max(np.abs(qd) / arm.qd_max))
+    finite = np.isfinite(arm.q_min)
+    margin = float(np.min(np.r_[(q[:, finite] - arm.q_min[finite]).ravel(),
+                                (arm.q_max[finite] - q[:, finite]).ravel()]))
+    return {"limits_ok": bool(ratio <= 1.0 + 1e-6 and margin >= -1e-9),
+            "max_speed_ratio": ratio, "joint_limit_margin_rad": margin}

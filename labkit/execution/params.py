@@ -1,0 +1,38 @@
+"""Execution parameters: every number of a run of a plan, in SI units (§3.3, §4)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+CONTROL_PERIOD = 0.01
+"""Controller period (s): Kinova's velocity interface runs at 100 Hz."""
+
+
+@dataclass(frozen=True)
+class Params:
+    """Execution parameters (SI units).
+
+    ``eta``/``lam``: gain and damping of eq. (2); ``d_safe``: VFI margin (m); ``backend``:
+    the QP solver of the control loop (:data:`labkit.control.qp.BACKENDS`); ``travel``:
+    end-effector height above the table for travel (m); ``tol``: height tolerance of a
+    goal (m); ``angle_tol``: largest tilt of the gripper from straight down at a goal
+    (rad); ``timeout``: longest phase (s); ``release_gap``: height of the object's bottom
+    above the table when it is released (m); ``wall_margin``: the end effector's safe
+    distance to a wall (m); ``table_margin``: its safe height above the table (the open
+    fingertips reach 0.032 m past it); ``finger_speed``: finger joint speed (rad/s).
+
+    >>> Params().travel, Params(eta=4.0).eta
+    (0.2, 4.0)
+    """
+
+    eta: float = 2.0
+    lam: float = 0.005
+    d_safe: float = 0.01
+    backend: str = "osqp"
+    travel: float = 0.20
+    tol: float = 0.004
+    angle_tol: float = 0.03
+    timeout: float = 25.0
+    release_gap: float = 0.003
+    wall_margin: float = 0.09
+    table_margin: float = 0.036
+    finger_speed: float = 1.0
