@@ -53,11 +53,15 @@ def _cmd_plan(args) -> int:
 # --------------------------------------------------------------------------- stage 7
 def _cmd_run(args) -> int:
     from labkit.sim import run_task, write_run
-    from labkit.sim.files import gif_frame_every
+    from labkit.sim.camera import parse_size
+    from labkit.sim.files import gif_frame_every, video_frame_every, video_path
 
-    run = run_task(args.scene, args.task, displace=args.displace, frame_every=gif_frame_every() if args.gif else 0,
+    size = parse_size(args.size)  # bad --size or --video: an error before the run, not after it
+    video = video_path(args.video) if args.video else None
+    every = video_frame_every() if video else gif_frame_every() if args.gif else 0
+    run = run_task(args.scene, args.task, displace=args.displace, frame_every=every, frame_size=size,
                    progress=not args.json and None)
-    write_run(run, Path(args.out), gif=args.gif)
+    write_run(run, Path(args.out), gif=args.gif, video=video, frame_every=every)
     report = run.report
     if args.json:
         _print_json(report)
@@ -129,7 +133,7 @@ def _cmd_demo(args) -> int:
     """The README's main job: every course figure, then Task 2 executed with its GIF."""
     out = Path(args.out)
     _cmd_render(argparse.Namespace(out=out / "figures", names=None, format="png", dpi=DPI, list=False, json=False))
-    code = _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True,
+    code = _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True, video=None, size="320x240",
                                        displace=None, json=False))
     print(f"demo: course figures in {out / 'figures'}/, Task 2 animation {out / 'task2' / 'run.gif'}, "
           f"plots {out / 'task2' / 'ee_path.png'} and {out / 'task2' / 'clearance.png'}")
@@ -197,6 +201,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--task", required=True)
     s.add_argument("--out", required=True)
     s.add_argument("--gif", action="store_true", help="also write an animated GIF and plots")
+    s.add_argument("--video", metavar="FILE.mp4",
+                   help="also write an H.264 video in simulated time (a frame every 10 control steps: 10 fps)")
+    s.add_argument("--size", default="320x240", metavar="WxH",
+                   help="frame size in pixels for --gif and --video, up to 1280x960 (default 320x240)")
     s.add_argument("--displace", help="OBJECT:DX,DY@STEP, move an object mid-run (m, control step)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_run)

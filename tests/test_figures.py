@@ -208,3 +208,18 @@ def test_render_refuses_bad_options_cleanly(tmp_path):
         assert "Traceback" not in r.stderr
     r = labkit("render", "--out", str(tmp_path), "--format", "gif")
     assert r.returncode == 2 and "invalid choice: 'gif'" in r.stderr
+
+
+def test_show_draws_a_figure_with_its_caption_from_the_registry(monkeypatch):
+    import IPython.display
+    import matplotlib.pyplot as plt
+
+    shown = []
+    monkeypatch.setattr(IPython.display, "display", lambda obj, **kw: shown.append((obj, kw)))
+    figures.show("dfa_phi1")
+    (fig, _), (caption, kw) = shown
+    assert hasattr(fig, "savefig") and not plt.fignum_exists(fig.number)  # shown once, then closed
+    assert caption.data == f"*Figure `dfa_phi1`: {figures.caption('dfa_phi1')}*"
+    assert kw == {"metadata": {"labkit": {"figure": "dfa_phi1"}}}
+    with pytest.raises(LabkitError, match="unknown figure"):
+        figures.show("no_such_figure")

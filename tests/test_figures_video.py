@@ -102,3 +102,46 @@ def test_frame_rate_is_100_over_n_for_10_ms_steps():
     for bad in (0, -1, 2.5):
         with pytest.raises(LabkitError, match="control steps"):
             frame_rate(bad)
+
+
+# ----------------------------------------------------------------------------- labkit run --video --size
+def labkit(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "labkit.cli", *args], capture_output=True, text=True)
+
+
+def test_labkit_run_writes_a_video_that_lasts_as_long_as_the_simulated_run(tmp_path):
+    import json
+
+    video = tmp_path / "salad.mp4"
+    r = labkit("run", "--task", "E salad@pers", "--out", str(tmp_path / "run"), "--video", str(video),
+               "--size", "96x64", "--gif", "--json")
+    assert r.returncode == 0, r.stderr
+    report = json.loads(r.stdout)
+    assert report["success"] and str(video) in report["files"]
+    meta, frames = decode(video)
+    info = report["video"]
+    assert meta["size"] == (96, 64) == tuple(info["size"]) and len(frames) == info["frames"]
+    every = info["frame_every"]  # 50 control steps under LABKIT_FAST (10 otherwise)
+    assert info["fps"] == pytest.approx(100 / every) and meta["fps"] == pytest.approx(100 / every)
+    # a frame at steps 0, every, 2 every, ... and one of the final state: the film covers the simulated time
+    assert len(frames) == -(-report["control_steps"] // every) + 1
+    assert abs(len(frames) / meta["fps"] - report["sim_seconds"]) <= 2 * every * report["control_period_s"]
+    from PIL import Image
+
+    with Image.open(tmp_path / "run" / "run.gif") as gif:
+        assert gif.size == (96, 64) and gif.n_frames == len(frames)  # same cadence under LABKIT_FAST
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--size", "1920x1080"], "--size '1920x1080': frames go from 16x16 up to 1280x960 pixels"),
+    (["--size", "big"], "--size 'big': expected WIDTHxHEIGHT"),
+    (["--video", "run.gif"], "--video 'run.gif': expected a file name ending in .mp4"),
+])
+def test_labkit_run_refuses_bad_sizes_and_videos_before_running(tmp_path, args, message):
+    r = labkit("run", "--task", "task2", "--out", str(tmp_path / "run"), *args)
+    assert r.returncode == 2 and r.stderr.startswith(f"labkit: error: {message}"), r.stderr
+    assert "Traceback" not in r.stderr
+    assert not (tmp_path / "run").exists()  # refused before the run, nothing written

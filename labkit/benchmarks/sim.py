@@ -5,6 +5,9 @@
 - ``sim_task2_gif``: the same run rendering an overview frame every 20 control steps at
   320x240 (``ER_TINY_RENDERER``), then the GIF written with Pillow: render time, write
   time and their sum.
+- ``sim_task2_video``: the same run rendering a 640x480 frame every 10 control steps (the
+  cadence of ``labkit run --video``: 10 fps, the video lasts as long as the simulated run),
+  then the H.264 MP4 written (imageio-ffmpeg's ffmpeg): render, encode and their sum.
 """
 from __future__ import annotations
 
@@ -14,7 +17,7 @@ import time
 from labkit.benchmarks.timing import ratio_row, row
 
 
-def _run(frame_every: int = 0):
+def _run(frame_every: int = 0, frame_size=(320, 240)):
     from labkit.planning import load_scene
     from labkit.planning.plan import plan_task
     from labkit.sim.executor import execute
@@ -25,7 +28,7 @@ def _run(frame_every: int = 0):
     world = build_world(scene)
     try:
         t0 = time.perf_counter()
-        ex = execute(world, plan, frame_every=frame_every, frame_size=(320, 240))
+        ex = execute(world, plan, frame_every=frame_every, frame_size=frame_size)
         wall = time.perf_counter() - t0
     finally:
         world.close()
@@ -74,4 +77,30 @@ def task2_gif(quick: bool) -> list:
     ]
 
 
-BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_gif": task2_gif}
+def task2_video(quick: bool) -> list:
+    """Task 2 with 640x480 frames every 10 control steps: rendering and H.264 encoding times."""
+    import tempfile
+    from pathlib import Path
+
+    from labkit.execution import CONTROL_PERIOD
+    from labkit.sim.camera import frame_rate, write_video
+
+    every = 10
+    ex, _ = _run(frame_every=every, frame_size=(640, 480))
+    fps = frame_rate(every, CONTROL_PERIOD)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        path = write_video(ex.frames, Path(tmp) / "task2.mp4", fps)
+        write = time.perf_counter() - t0
+        size = path.stat().st_size
+    n = len(ex.frames)
+    return [
+        row("sim task2 video 640x480: render frames", ex.render_seconds, 1, unit="s",
+            note=f"{n} frames, {ex.render_seconds / n * 1e3:.1f} ms each (tiny renderer)"),
+        row("sim task2 video 640x480: write MP4 (H.264)", write, 1, unit="s",
+            note=f"{size / 1e6:.1f} MB, {float(fps):g} fps, {n / fps:.1f} s of video for {ex.sim_seconds:.1f} s simulated"),
+        row("sim task2 video 640x480: render + write", ex.render_seconds + write, 1, unit="s"),
+    ]
+
+
+BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_gif": task2_gif, "sim_task2_video": task2_video}

@@ -5,7 +5,11 @@
 - ``DIR/run.json`` — the run's report (:attr:`labkit.sim.run.Run.report`), strict JSON;
 - ``DIR/run.gif`` — the overview frames, 100 ms each (the run must have rendered frames);
 - ``DIR/ee_path.png`` and ``DIR/clearance.png`` — :func:`labkit.sim.viz.plot_ee_path`
-  and :func:`labkit.sim.viz.plot_clearance`.
+  and :func:`labkit.sim.viz.plot_clearance`;
+- with ``video``, an H.264 MP4 of the frames in simulated time: one frame every ``N``
+  control steps of 10 ms plays at ``100 / N`` frames per second
+  (:func:`labkit.sim.camera.frame_rate`); ``labkit run --video`` renders a frame every
+  :func:`video_frame_every` steps, i.e. 10 fps (2 fps under ``LABKIT_FAST``).
 """
 from __future__ import annotations
 
@@ -23,20 +27,52 @@ def gif_frame_every() -> int:
     return 50 if fast_mode() else 20
 
 
-def write_run(run, out, gif: bool = False) -> list:
+def video_frame_every() -> int:
+    """Control steps between two video frames: 10 (0.1 s simulated: 10 fps), 50 under ``LABKIT_FAST``."""
+    from labkit import fast_mode
+
+    return 50 if fast_mode() else 10
+
+
+def video_path(text) -> Path:
+    """The ``--video`` file, which must end in ``.mp4`` (checked before a run starts)."""
+    from labkit.errors import LabkitError
+
+    path = Path(text)
+    if path.suffix.lower() != ".mp4" or not path.stem:
+        raise LabkitError(f"--video {text!r}: expected a file name ending in .mp4 (an H.264 video)")
+    return path
+
+
+def write_run(run, out, gif: bool = False, video=None, frame_every: int | None = None) -> list:
     """Write the files of ``run`` into the folder ``out`` (created); return their paths.
 
+    ``video`` (a path ending in ``.mp4``) also writes the run's frames as a video at
+    ``100 / frame_every`` fps, ``frame_every`` being the cadence the run rendered them at;
+    the GIF then takes every frame that falls on its own cadence (:func:`gif_frame_every`).
     The paths are also listed in ``run.report["files"]`` (``run.json`` first).
     """
+    from labkit.execution import CONTROL_PERIOD
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "run.json"]
-    if gif and run.execution.frames:
+    frames = run.execution.frames
+    if gif and frames:
         from labkit.sim import viz
         from labkit.sim.camera import write_gif
 
-        paths.append(write_gif(run.execution.frames, out / "run.gif", frame_ms=GIF_FRAME_MS))
+        skip = max(1, gif_frame_every() // frame_every) if frame_every else 1
+        paths.append(write_gif(frames[::skip], out / "run.gif", frame_ms=GIF_FRAME_MS))
         paths += viz.save_run_plots(run.execution, run.scene, out, title=run.report["task"])
+    if video is not None and frames:
+        from labkit.sim.camera import frame_rate, write_video
+
+        fps = frame_rate(frame_every, CONTROL_PERIOD)
+        paths.append(write_video(frames, video_path(video), fps))
+        run.report["video"] = {"path": str(video), "frame_every": frame_every, "fps": float(fps),
+                               "frames": len(frames), "seconds": float(len(frames) / fps),
+                               "size": [int(frames[0].shape[1]), int(frames[0].shape[0])]}
     run.report["files"] = [str(p) for p in paths]
     (out / "run.json").write_text(json.dumps(run.report, indent=2) + "\n")
     return paths
