@@ -54,53 +54,44 @@ def task2_headless(quick: bool) -> list:
     ]
 
 
-def task2_gif(quick: bool) -> list:
-    """Task 2 with frames at 320x240: rendering and GIF writing times."""
+def _film(label: str, frame_every: int, frame_size, writer: str, suffix: str, write, note) -> list:
+    """Task 2 rendering a frame every ``frame_every`` steps, then ``write(frames, path)``: three rows."""
     import tempfile
     from pathlib import Path
 
-    from labkit.sim.camera import write_gif
-
-    ex, wall = _run(frame_every=20)
+    ex, _ = _run(frame_every=frame_every, frame_size=frame_size)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        path = write_gif(ex.frames, Path(tmp) / "task2.gif", frame_ms=100)
-        write = time.perf_counter() - t0
+        path = write(ex.frames, Path(tmp) / f"task2.{suffix}")
+        seconds = time.perf_counter() - t0
         size = path.stat().st_size
     n = len(ex.frames)
     return [
-        row("sim task2 GIF 320x240: render frames", ex.render_seconds, 1, unit="s",
+        row(f"sim task2 {label}: render frames", ex.render_seconds, 1, unit="s",
             note=f"{n} frames, {ex.render_seconds / n * 1e3:.1f} ms each (tiny renderer)"),
-        row("sim task2 GIF 320x240: write GIF (Pillow)", write, 1, unit="s",
-            note=f"{size / 1e6:.1f} MB, 100 ms per frame"),
-        row("sim task2 GIF 320x240: render + write", ex.render_seconds + write, 1, unit="s"),
+        row(f"sim task2 {label}: write {writer}", seconds, 1, unit="s",
+            note=f"{size / 1e6:.1f} MB, {note(n, ex.sim_seconds)}"),
+        row(f"sim task2 {label}: render + write", ex.render_seconds + seconds, 1, unit="s"),
     ]
+
+
+def task2_gif(quick: bool) -> list:
+    """Task 2 with frames at 320x240: rendering and GIF writing times."""
+    from labkit.sim.camera import write_gif
+
+    return _film("GIF 320x240", 20, (320, 240), "GIF (Pillow)", "gif",
+                 lambda frames, path: write_gif(frames, path, frame_ms=100), lambda n, sim: "100 ms per frame")
 
 
 def task2_video(quick: bool) -> list:
     """Task 2 with 640x480 frames every 10 control steps: rendering and H.264 encoding times."""
-    import tempfile
-    from pathlib import Path
-
     from labkit.execution import CONTROL_PERIOD
     from labkit.sim.camera import frame_rate, write_video
 
-    every = 10
-    ex, _ = _run(frame_every=every, frame_size=(640, 480))
-    fps = frame_rate(every, CONTROL_PERIOD)
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        path = write_video(ex.frames, Path(tmp) / "task2.mp4", fps)
-        write = time.perf_counter() - t0
-        size = path.stat().st_size
-    n = len(ex.frames)
-    return [
-        row("sim task2 video 640x480: render frames", ex.render_seconds, 1, unit="s",
-            note=f"{n} frames, {ex.render_seconds / n * 1e3:.1f} ms each (tiny renderer)"),
-        row("sim task2 video 640x480: write MP4 (H.264)", write, 1, unit="s",
-            note=f"{size / 1e6:.1f} MB, {float(fps):g} fps, {n / fps:.1f} s of video for {ex.sim_seconds:.1f} s simulated"),
-        row("sim task2 video 640x480: render + write", ex.render_seconds + write, 1, unit="s"),
-    ]
+    fps = frame_rate(10, CONTROL_PERIOD)
+    return _film("video 640x480", 10, (640, 480), "MP4 (H.264)", "mp4",
+                 lambda frames, path: write_video(frames, path, fps),
+                 lambda n, sim: f"{float(fps):g} fps, {float(n / fps):.1f} s of video for {sim:.1f} s simulated")
 
 
 BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_gif": task2_gif, "sim_task2_video": task2_video}
