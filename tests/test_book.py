@@ -268,3 +268,14 @@ def test_missing_notebooks_are_a_clean_error(tmp_path):
     with pytest.raises(LabkitError, match="holds no .ipynb"):
         find_notebooks(tmp_path)
     assert find_notebooks() == NOTEBOOKS  # ./notebooks of the checkout (the tests run from it) or beside labkit
+
+
+def test_without_a_browser_the_test_is_skipped_with_its_reason_outside_ci_and_fails_in_ci(monkeypatch, tmp_path):
+    helpers = sys.modules["labkit_test_browser"]
+    monkeypatch.setattr(helpers, "CHROMIUM", tmp_path / "no-chromium")
+    monkeypatch.delenv("CI", raising=False)
+    with pytest.raises(pytest.skip.Exception, match=r"no real browser here: no chromium at .*no-chromium.*apt-get install -y chromium"):
+        helpers.require_browser()
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match="browser test in CI: no chromium at"):
+        helpers.require_browser()
