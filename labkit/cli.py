@@ -135,6 +135,21 @@ def _cmd_grade(args) -> int:
     return 0
 
 
+def _cmd_course(args) -> int:
+    from labkit.grading.course import check_course
+    from labkit.resources import course_dir
+
+    notebooks, checks = course_dir("notebooks", args.notebooks), course_dir("checks", args.checks)
+    problems = check_course(notebooks, checks)
+    for problem in problems:
+        print(problem)
+    if problems:
+        print(f"labkit: {len(problems)} problem(s) in the course {notebooks} (hidden checks {checks})", file=sys.stderr)
+        return 1
+    print(f"course ok: {notebooks} against the hidden checks in {checks}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand (choices come from the library's constants)."""
     from labkit.planning.plan import HEURISTICS, METHODS
@@ -191,6 +206,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("src")
     s.add_argument("--out", required=True)
     s.set_defaults(fn=_cmd_release)
+
+    s = sub.add_parser("course", help="check the course after an edit: notebooks against the hidden checks")
+    s.add_argument("action", choices=["check"])
+    s.add_argument("--notebooks", help="the instructor notebooks (default: ./notebooks, then the checkout's)")
+    s.add_argument("--checks", help="the hidden checks (default: $LABKIT_CHECKS, ./tests/checks, the checkout's)")
+    s.set_defaults(fn=_cmd_course)
 
     s = sub.add_parser("grade", help="grade a folder of submissions (one folder per student)")
     s.add_argument("submissions")

@@ -1,4 +1,4 @@
-"""Data flows one way: lower layers never import higher ones (DESIGN.md, "The house").
+"""Data flows one way: lower layers never import higher ones (the README's package section).
 
 A static scan of every import statement (module level and inside functions) of every
 labkit module, against the layer each package may use.

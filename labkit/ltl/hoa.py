@@ -40,9 +40,9 @@ from __future__ import annotations
 
 import re
 
-from labkit.errors import AutomatonError
+from labkit.errors import AutomatonError, LTLSyntaxError
 from labkit.ltl.automata import from_edges
-from labkit.ltl.syntax import FALSE, TRUE, And, Const, Formula, Not, Or, Prop, conj, disj, neg
+from labkit.ltl.syntax import FALSE, TRUE, And, Const, Formula, Not, Or, Prop, conj, disj, neg, parse
 
 __all__ = ["to_hoa", "from_hoa"]
 
@@ -338,8 +338,6 @@ def from_hoa(text: str):
 def _parse_name(name):
     if name is None:
         return None
-    from labkit.errors import LTLSyntaxError
-    from labkit.ltl.syntax import parse
 
     try:
         return parse(name)

@@ -17,11 +17,12 @@ the positions of the locations, :func:`labkit.planning.abstraction.travel`).
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
 from labkit.errors import LabkitError
-from labkit.planning.abstraction import GraphTooLarge, initial_node, star, successors
+from labkit.planning.abstraction import GraphTooLarge, abstraction, initial_node, star, successors
 from labkit.planning.labeling import letter_function
 from labkit.planning.scene import INTER
 
@@ -236,8 +237,6 @@ def relaxed_distances(product: Product, max_states: int = RELAXED_LIMIT):
                 new = pats[:held] + (lab,) + pats[held + 1:]
                 yield (step(z, new), new, -1, 2)
 
-    import itertools
-
     accepting = set(dfa.accepting)
     reverse: dict = {}
     goals = []
@@ -290,8 +289,6 @@ def explicit_product(product: Product, R=None, max_nodes: int | None = None):
     carry ``cost``. Raises :class:`ProductTooLarge` past ``max_nodes`` product nodes.
     """
     import networkx as nx
-
-    from labkit.planning.abstraction import abstraction
 
     if R is None:
         R = abstraction(product.scene, max_nodes=max_nodes)

@@ -45,8 +45,10 @@ import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 
-from labkit.errors import SceneError
+from labkit.errors import LabkitError, SceneError
+from labkit.ltl import check_cosafe, parse
 from labkit.resources import scene_file
 
 INTER = "inter"
@@ -243,8 +245,6 @@ class Scene:
         LTLSyntaxError, NotCoSafeError
             the text does not parse.
         """
-        from labkit.ltl import parse
-
         text = self.tasks.get(name_or_formula, name_or_formula)
         where = f"tasks.{name_or_formula}" if name_or_formula in self.tasks else "formula"
         formula = parse(text)
@@ -271,8 +271,6 @@ class Scene:
 
     def with_arrangement(self, initial: dict) -> "Scene":
         """A copy with another initial arrangement (object → location), checked."""
-        from types import MappingProxyType
-
         _check_arrangement(initial, self.object_names, self.location_names, "initial")
         return Scene(**{**self.__dict__, "initial": MappingProxyType(dict(initial))})
 
@@ -360,8 +358,6 @@ def _check_arrangement(initial: dict, objects, locations, where: str) -> None:
 
 def parse_scene(text: str, path: str | None = None) -> Scene:
     """A :class:`Scene` from the text of a scene file (see the module docstring)."""
-    from types import MappingProxyType
-
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -456,8 +452,6 @@ def _validate(scene: Scene) -> None:
         for loc in scene.locations:  # any object may be placed in any region
             if max(obj.size[:2]) > max(loc.size[:2]) or min(obj.size[:2]) > min(loc.size[:2]):
                 raise SceneError(f"{where}: {obj.name!r} does not fit region {loc.name!r}")
-    from labkit.errors import LabkitError
-    from labkit.ltl import check_cosafe, parse
 
     for task, text in scene.tasks.items():
         try:

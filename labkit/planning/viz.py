@@ -12,6 +12,12 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, FancyArrowPatch, Rectangle
 
 from labkit import fast_mode
+from labkit.planning.abstraction import MOTION_EDGES, abstraction, location_graph
+from labkit.planning.experiments import abstraction_size, scale_study, table1
+from labkit.planning.plan import plan_task
+from labkit.planning.product import Product, explicit_product
+from labkit.planning.scene import load_scene, make_scene
+from labkit.planning.task import task_of
 
 
 def _node_circle(ax, xy, text, colour="#dde8f6", r=0.32, fs=9):
@@ -40,8 +46,6 @@ def _self_loop(ax, xy, r=0.32, angle=90):
 
 def motion_graph_figure():
     """Figure 2a: the motion graph M over GRASP, PLACE, HOLD, MOVE (edges E_M)."""
-    from labkit.planning.abstraction import MOTION_EDGES
-
     pos = {"MOVE": (0, 0), "GRASP": (2, 0), "HOLD": (2, -2), "PLACE": (0, -2)}
     fig, ax = plt.subplots(figsize=(4.2, 4.2))
     for a, xy in pos.items():
@@ -98,8 +102,6 @@ def _scene_axes(scene, ax, objects=True, arrangement=None):
 
 def scene_figure():
     """The paper's assistive scene (Figure 5) from above: regions, objects, reach, person."""
-    from labkit.planning.scene import load_scene
-
     fig, ax = plt.subplots(figsize=(7, 6))
     _scene_axes(load_scene(), ax)
     ax.set_title("assistive scene (§4, Figure 5): initial arrangement; dashed: JACO reach at table height")
@@ -108,9 +110,6 @@ def scene_figure():
 
 def location_graph_figure():
     """Figure 2b: the location graph, a star through loc_inter, drawn over the scene."""
-    from labkit.planning.abstraction import location_graph
-    from labkit.planning.scene import load_scene
-
     scene = load_scene()
     fig, ax = plt.subplots(figsize=(7, 6))
     _scene_axes(scene, ax, objects=False)
@@ -125,10 +124,6 @@ def location_graph_figure():
 
 def growth_figure():
     """|V_R| against the number of locations for 1…6 objects (closed form; dots: built R)."""
-    from labkit.planning.abstraction import abstraction
-    from labkit.planning.experiments import abstraction_size
-    from labkit.planning.scene import make_scene
-
     fig, ax = plt.subplots(figsize=(6, 4))
     for n in range(1, 7):
         ks = list(range(n + 1, 13))
@@ -150,10 +145,6 @@ def small_product_figure():
     """A product graph small enough to read: 1 object, 2 locations, φ = E o0@b (sinks kept)."""
     import networkx as nx
 
-    from labkit.planning.task import task_of
-    from labkit.planning.product import Product, explicit_product
-    from labkit.planning.scene import make_scene
-
     scene = make_scene(1, 2, labels=["a", "b"])
     dfa = task_of(scene, "E o0@b").dfa
     product = Product(scene, dfa, "unit", prune_sinks=False)
@@ -173,9 +164,6 @@ def small_product_figure():
 
 
 def _plan_figure(task: str):
-    from labkit.planning.plan import plan_task
-    from labkit.planning.scene import load_scene
-
     scene = load_scene()
     result = plan_task(scene, task)
     fig, ax = plt.subplots(figsize=(7, 6))
@@ -204,8 +192,6 @@ def task2_plan_figure():
 
 def table1_figure(rows=None):
     """Table 1 reproduced: planning time and product nodes, paper vs explicit vs on the fly."""
-    from labkit.planning.experiments import table1
-
     rows = rows or (table1(reps=3, reps_explicit=1) if fast_mode() else table1(reps=10, reps_explicit=3))
     names = ["paper (C++)", "explicit", "dijkstra", "astar_distance", "astar_dfa"]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -244,8 +230,6 @@ def table1_figure(rows=None):
 
 def scale_figure(study=None):
     """Scale study: sorting n objects among k locations; time and nodes for every search."""
-    from labkit.planning.experiments import scale_study
-
     points = [(2, 4), (3, 6), (4, 8), (6, 12)] if fast_mode() else \
         [(2, 4), (2, 8), (3, 6), (3, 12), (4, 8), (4, 12), (5, 10), (6, 8), (6, 12)]
     budget = 60_000 if fast_mode() else 200_000

@@ -31,6 +31,7 @@ from labkit.execution import CONTROL_PERIOD, Params, motion_phases, reach_goal
 from labkit.planning import GRASP, INTER, PLACE
 from labkit.robot.jaco import jaco
 from labkit.robot.shapes import closing_angle, finger_frame
+from labkit.sim.camera import overview_camera, render
 from labkit.sim.clearance import GRIPPER_LINKS, ClearanceMonitor
 from labkit.sim.record import Execution, Recorder, StepRecord
 from labkit.sim.world import TIME_STEP, home_configuration, pose_matrix
@@ -59,8 +60,6 @@ class Executor:
 
     def __init__(self, world, params: Params = Params(), q0=None, frame_every: int = 0,
                  frame_size=(320, 240), displace=None):
-        from labkit.sim.camera import overview_camera, render
-
         scene = world.scene
         self.world, self.scene, self.params, self.displace = world, scene, params, displace
         self.arm = jaco(base=scene.robot.pose())

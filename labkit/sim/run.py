@@ -23,7 +23,10 @@ import numpy as np
 from labkit.errors import LabkitError
 from labkit.execution import CONTROL_PERIOD, Params, judge, limit_report, parse_displace
 from labkit.planning import load_scene, plan_task
+from labkit.progress import bar
 from labkit.robot.jaco import jaco
+from labkit.sim.executor import Executor
+from labkit.sim.world import build_world
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,10 +69,6 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
     -------
     Run
     """
-    from labkit.progress import bar
-    from labkit.sim.executor import Executor
-    from labkit.sim.world import build_world
-
     t_wall = time.perf_counter()
     scene = load_scene(scene)
     if isinstance(displace, str):

@@ -12,20 +12,20 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
+from labkit import fast_mode
+from labkit.planning import load_scene
+from labkit.sim.camera import label, snapshot
+from labkit.sim.run import run_task
+from labkit.sim.world import build_world
+
 
 def _size():
-    from labkit import fast_mode
-
     return (320, 240) if fast_mode() else (640, 480)
 
 
 def scene_snapshot(view: str = "overview", scene=None, size=None):
     """A frame of the scene in its initial arrangement (``"overview"`` or ``"top"``), as a PIL image."""
     from PIL import Image
-
-    from labkit.planning import load_scene
-    from labkit.sim.camera import snapshot
-    from labkit.sim.world import build_world
 
     world = build_world(load_scene(scene))
     try:
@@ -38,16 +38,12 @@ def scene_snapshot(view: str = "overview", scene=None, size=None):
 
 @lru_cache(maxsize=4)
 def _task_run(task: str):
-    from labkit.sim.run import run_task
-
     return run_task(None, task, frame_every=10 ** 9, frame_size=_size(), progress=False)
 
 
 def run_image(run):
     """The last overview frame of a run (rendered with ``frame_every > 0``) with its verdict (PIL)."""
     from PIL import Image
-
-    from labkit.sim.camera import label
 
     if not run.execution.frames:
         raise ValueError("this run rendered no frames: execute it with frame_every > 0")
@@ -71,8 +67,6 @@ REACTIVITY_TASK, REACTIVITY_DISPLACE = "E salad@pers", "salad:-0.04,0.04@200"
 
 @lru_cache(maxsize=1)
 def _reactivity_run():
-    from labkit.sim.run import run_task
-
     return run_task(None, REACTIVITY_TASK, displace=REACTIVITY_DISPLACE, frame_every=10 ** 9,
                         frame_size=_size(), progress=False)
 
@@ -158,7 +152,10 @@ def plot_clearance(ex, title: str = ""):
     ax.set_xlabel("time (s)")
     ax.set_ylabel("clearance (m, symlog)")
     ax.set_title(f"clearance of gripper and held object {title}".strip())
-    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        ax.text(0.5, 0.5, "nothing measured: the plan had no motion", ha="center", transform=ax.transAxes)
     fig.tight_layout()
     return fig
 

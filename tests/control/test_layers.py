@@ -1,4 +1,4 @@
-"""robot and control import neither pybullet nor the planning layer (DESIGN: layers)."""
+"""robot and control import neither pybullet nor the planning layer (the layers of the README's package section)."""
 import subprocess
 import sys
 

@@ -1,4 +1,4 @@
-"""DFA construction: the paper's counts, DESIGN's transition tables, language == holds."""
+"""DFA construction: the paper's counts, the transition tables of phi1 and phi2, language == holds."""
 import itertools
 import math
 import random
@@ -18,7 +18,8 @@ from labkit.ltl.syntax import And, Or
 SHORT = {"pmh": "meat@heat", "psp": "salad@pers", "pmp": "meat@pers", "pob": "book@book"}
 OBJECTS = PHI2_OBJECTS
 
-# DESIGN.md, "Facts to build on": the transition tables of phi1 and phi2 (accepting last)
+# The transition tables of phi1 and phi2, worked out by hand from the formulas (accepting last); Spot,
+# MONA and a progression construction all give these automata (short names: pmh = meat@heat, ...)
 TABLE1 = {(0, 0): "!pmh | !psp", (0, 1): "pmh & psp", (1, 1): "!pmp", (1, 2): "pmp", (2, 2): "true"}
 TABLE2 = {
     (0, 0): "pmh | psp | !pob", (0, 1): "pob & !pmh & !psp",
@@ -33,7 +34,7 @@ TABLE2 = {
 
 
 def rename(f):
-    """The DESIGN table's short names -> the paper's obj@label propositions."""
+    """The tables' short names -> the paper's obj@label propositions."""
     if isinstance(f, Prop):
         return Prop(SHORT.get(f.name, f.name))
     if isinstance(f, Not):

@@ -23,7 +23,7 @@ def trans(x=0.0, z=0.0):
 
 
 def independent_frames(q):
-    """Kinova's j2n6s300 table (DESIGN.md) typed in again: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
+    """Kinova's published j2n6s300 DH table typed in again: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
     aa = np.radians(30.0)
     d4b = 0.2073 + np.sin(aa) / np.sin(2 * aa) * 0.0741
     d5b = np.sin(aa) / np.sin(2 * aa) * (0.0741 + 0.0741)

@@ -1,0 +1,203 @@
+"""The course checked as an instructor edits it: ``labkit course check``.
+
+The ``.ipynb`` files in ``notebooks/`` are the course's source, edited in JupyterLab or by
+hand and committed as nbformat writes them (one-space indent, sorted keys, no outputs),
+so their diffs are line by line. After an edit, one command says whether the course
+still holds together (:func:`check_course`):
+
+- every notebook is a valid nbformat-4 notebook, written canonically, with no outputs and
+  no execution counts;
+- every exercise cell has well-formed metadata ``{"labkit": {"exercise": "NN-slug",
+  "points": P, "names": [...]}}`` (``NN`` the notebook's number; each name defined by
+  the cell), a solution block, and no exercise id is used twice in the course;
+- every exercise cell is self-contained (it uses no name it does not define or import:
+  the grader runs it alone), is followed by its visible-check cell ``{"labkit":
+  {"check": "NN-slug"}}``, and no later cell but its check uses the student's names;
+- every exercise has hidden checks with the same points, every graded name is in the
+  cell's ``names``, and no hidden check is left without its exercise;
+- the released notebook (:func:`~labkit.grading.release.release_notebook`) is valid Python.
+"""
+from __future__ import annotations
+
+import ast
+import builtins
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from labkit.errors import GradingError
+from labkit.grading.markers import has_solution
+from labkit.grading.release import cell_source, exercise_of, notebook_text, release_notebook
+
+_ID = re.compile(r"^(\d\d)-[a-z0-9]+(?:-[a-z0-9]+)*$")
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One thing wrong with the course: the ``notebook``, the 0-based ``cell`` (or None) and what."""
+
+    notebook: str
+    cell: int | None
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.notebook}" + (f" cell {self.cell}" if self.cell is not None else "") + f": {self.message}"
+
+
+def bound_names(tree) -> set:
+    """Every name a piece of code binds (assignments, definitions, arguments, imports)."""
+    bound = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name) and isinstance(node.ctx, (ast.Store, ast.Del)):
+            bound.add(node.id)
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            bound.add(node.name)
+        elif isinstance(node, ast.arg):
+            bound.add(node.arg)
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            bound |= {(a.asname or a.name).split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ExceptHandler) and node.name:
+            bound.add(node.name)
+    return bound
+
+
+def free_names(source: str) -> set:
+    """Names a cell reads but neither defines, imports nor gets from Python's builtins."""
+    tree = ast.parse(source)
+    used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
+    return used - bound_names(tree) - set(dir(builtins))
+
+
+def _notebook_problems(path: Path) -> tuple[list, dict]:
+    """Problems of one notebook file, and its exercises (id -> (cell index, metadata))."""
+    import nbformat
+
+    name, out, exercises = path.name, [], {}
+    text = path.read_text(encoding="utf-8")
+    try:
+        nb = json.loads(text)
+        nbformat.validate(nbformat.reads(text, as_version=4))
+    except (json.JSONDecodeError, nbformat.ValidationError, nbformat.reader.NotJSONError) as exc:
+        return [Problem(name, None, f"not a valid notebook: {str(exc).splitlines()[0]}")], {}
+    if notebook_text(nb) != text:
+        out.append(Problem(name, None, "not written canonically (save it with nbformat or JupyterLab, "
+                                       "one-space indent, sorted keys)"))
+    number = name[:2]
+    cells = nb["cells"]
+    for i, cell in enumerate(cells):
+        if cell.get("cell_type") == "code" and (cell.get("outputs") or cell.get("execution_count") is not None):
+            out.append(Problem(name, i, "has outputs or an execution count: clear them before committing"))
+        meta = exercise_of(cell)
+        if meta is None:
+            continue
+        ex_id, src = meta.get("exercise"), cell_source(cell)
+        if not isinstance(ex_id, str) or not _ID.match(ex_id) or ex_id[:2] != number:
+            out.append(Problem(name, i, f"exercise id {ex_id!r} is not '{number}-slug'"))
+            continue
+        if ex_id in exercises:
+            out.append(Problem(name, i, f"exercise {ex_id} again (first in cell {exercises[ex_id][0]})"))
+        exercises[ex_id] = (i, meta)
+        points, names = meta.get("points"), meta.get("names")
+        if isinstance(points, bool) or not isinstance(points, (int, float)) or points <= 0:
+            out.append(Problem(name, i, f"{ex_id}: points must be a positive number, got {points!r}"))
+        if not isinstance(names, list) or not names or not all(isinstance(n, str) and n.isidentifier()
+                                                             for n in names):
+            out.append(Problem(name, i, f"{ex_id}: names must be a list of the graded Python names, got {names!r}"))
+            names = []
+        if cell.get("cell_type") != "code":
+            out.append(Problem(name, i, f"{ex_id}: an exercise cell must be a code cell"))
+            continue
+        try:
+            tree = ast.parse(src)
+        except SyntaxError as exc:
+            out.append(Problem(name, i, f"{ex_id}: not valid Python ({exc.msg}, line {exc.lineno})"))
+            continue
+        if not has_solution(src, f"{name} cell {i}"):
+            out.append(Problem(name, i, f"{ex_id}: no ### BEGIN SOLUTION / ### END SOLUTION block"))
+        undefined = sorted(set(names) - bound_names(tree))
+        if undefined:
+            out.append(Problem(name, i, f"{ex_id}: names {undefined} are not defined by the cell"))
+        free = sorted(free_names(src))
+        if free:
+            out.append(Problem(name, i, f"{ex_id}: uses names it does not define: {free} (the grader runs "
+                                        f"the cell alone: import or define them inside it)"))
+        following = cells[i + 1].get("metadata", {}).get("labkit", {}) if i + 1 < len(cells) else {}
+        if following.get("check") != ex_id:
+            out.append(Problem(name, i + 1, f"the cell right after exercise {ex_id} is not its visible check "
+                                            f'(metadata {{"labkit": {{"check": "{ex_id}"}}}})'))
+        students = set(names)
+        for j in range(i + 1, len(cells)):
+            later = cells[j]
+            if later.get("cell_type") != "code" or "check" in later.get("metadata", {}).get("labkit", {}):
+                continue
+            try:
+                t = ast.parse(cell_source(later))
+            except SyntaxError as exc:
+                out.append(Problem(name, j, f"not valid Python ({exc.msg}, line {exc.lineno})"))
+                break
+            if exercise_of(later) is None:
+                used = {n.id for n in ast.walk(t) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
+                if used & students:
+                    out.append(Problem(name, j, f"uses {sorted(used & students)}, the student's answer to {ex_id} "
+                                                f"(later cells use labkit's reference)"))
+            students -= bound_names(t)  # rebound (e.g. imported from labkit) from here on
+    try:
+        released = release_notebook(nb, name)
+    except GradingError as exc:
+        return out + [Problem(name, None, f"cannot be released: {exc}")], exercises
+    for i, cell in enumerate(released["cells"]):
+        if cell.get("cell_type") == "code":
+            try:
+                compile(cell_source(cell), f"{name} cell {i}", "exec")
+            except SyntaxError as exc:
+                out.append(Problem(name, i, f"the released cell is not valid Python: {exc.msg}"))
+    return out, exercises
+
+
+def check_course(notebooks, checks) -> list[Problem]:
+    """Every problem of the course in ``notebooks`` against the hidden checks in ``checks``
+    (see the module docstring); an empty list when all holds."""
+    from labkit.grading.checks import load
+
+    notebooks, problems, course, seen = Path(notebooks), [], {}, {}
+    paths = sorted(notebooks.glob("*.ipynb"))
+    if not paths:
+        return [Problem(str(notebooks), None, "no notebooks (*.ipynb)")]
+    for path in paths:
+        found, exercises = _notebook_problems(path)
+        problems += found
+        for ex_id, (i, meta) in exercises.items():
+            if ex_id in seen:
+                problems.append(Problem(path.name, i, f"exercise {ex_id} is also in {seen[ex_id]}"))
+            seen[ex_id] = path.name
+        course[path.name] = exercises
+    try:
+        suite = load(checks)
+    except GradingError as exc:
+        return problems + [Problem(str(checks), None, str(exc))]
+    for nc in suite:
+        exercises = course.get(nc.notebook)
+        if exercises is None:
+            problems.append(Problem(nc.notebook, None, f"hidden checks {nc.path.name} name a notebook the course "
+                                                       f"does not have"))
+            continue
+        for prep in nc.exercises:
+            ex = prep.exercise
+            if ex.id not in exercises:
+                problems.append(Problem(nc.notebook, None, f"hidden checks for {ex.id}, which no cell declares"))
+                continue
+            i, meta = exercises[ex.id]
+            if meta.get("points") != ex.points:
+                problems.append(Problem(nc.notebook, i, f"{ex.id}: {meta.get('points')} points in the notebook, "
+                                                        f"{ex.points:g} in the hidden checks"))
+            graded = {c.target for c in prep.cases} - set(meta.get("names") or [])
+            if graded:
+                problems.append(Problem(nc.notebook, i, f"{ex.id}: the hidden checks grade {sorted(graded)}, "
+                                                        f"not in the cell's names"))
+    checked = {(nc.notebook, p.exercise.id) for nc in suite for p in nc.exercises}
+    for notebook, exercises in course.items():
+        for ex_id, (i, _) in exercises.items():
+            if (notebook, ex_id) not in checked:
+                problems.append(Problem(notebook, i, f"{ex_id} has no hidden checks"))
+    return problems
