@@ -7,7 +7,7 @@ Limits: J2 in [47, 313] deg, J3 in [19, 341] deg, the others continuous; velocit
 
 :data:`CONTROL_POINTS` are the points on the links that the controller keeps clear
 besides the end effector (``Controller(arm, points=arm.points)``), each the centre of a
-sphere that holds the link geometry around it (the shapes of ``labkit.sim.urdf``: a
+sphere that holds the link geometry around it (the shapes of ``labkit.robot.shapes``: a
 cylinder along each DH segment, radii 0.042 / 0.034 / 0.030 m, the hand body r 0.040 m
 over z6 in [-0.15, -0.06] m and the palm r 0.046 m over [-0.06, -0.045] m):
 

@@ -23,7 +23,7 @@ def trans(x=0.0, z=0.0):
 
 
 def independent_frames(q):
-    """Kinova's j2n6s300 table (DESIGN.md) typed in again: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
+    """Kinova's published j2n6s300 DH table typed in again: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
     aa = np.radians(30.0)
     d4b = 0.2073 + np.sin(aa) / np.sin(2 * aa) * 0.0741
     d5b = np.sin(aa) / np.sin(2 * aa) * (0.0741 + 0.0741)
@@ -95,7 +95,7 @@ def test_limits_in_degrees():
 
 
 def _rims(shape, m=48):
-    """Both end circles of a cylinder shape of labkit.sim.urdf, in its link's coordinates (2m, 3)."""
+    """Both end circles of a cylinder shape of labkit.robot.shapes, in its link's coordinates (2m, 3)."""
     radius, length = shape.size
     phi = np.linspace(0, 2 * np.pi, m, endpoint=False)
     circle = np.stack([radius * np.cos(phi), radius * np.sin(phi), np.zeros(m)], axis=1)
@@ -105,7 +105,7 @@ def _rims(shape, m=48):
 
 def _link_geometry(q):
     """World points of every moving collision cylinder of the arm (segments, hand body, palm): their rims."""
-    from labkit.sim.urdf import link_shapes
+    from labkit.robot.shapes import link_shapes
 
     frames = independent_frames(q)
     out = []
