@@ -242,8 +242,8 @@ class Controller:
         self._sqrt_w_limit = float(np.sqrt(self.w_limit))
         self._band_lo = arm.q_min[self._limited] + self.limit_band  # the bands' inner edges
         self._band_hi = arm.q_max[self._limited] - self.limit_band
-        self._band_lo_list, self._band_hi_list = self._band_lo.tolist(), self._band_hi.tolist()
-        self._limited_list = self._limited.tolist()
+        self._bands = tuple(zip(range(len(self._limited)), self._limited.tolist(), self._band_lo.tolist(),
+                                self._band_hi.tolist()))  # (row, joint, lower band edge, upper band edge)
         if backend not in BACKENDS:
             raise ControlError(f"unknown QP backend {backend!r}; choose one of {', '.join(BACKENDS)}")
         self.points = tuple(points)
@@ -299,25 +299,25 @@ class Controller:
         ql = q.tolist()
         if q.shape != (self.arm.n,) or not isfinite(sum(ql)):
             raise ControlError(f"q must be {self.arm.n} finite joint angles, got {q!r}")
-        rows = self._rows_of(goal)
+        rows = self._rows if goal is self._goal else self._rows_of(goal)
         Ph, J = self._kin.stacked(ql) if kinematics is None else kinematics
         # eq. (3)-(6) for the end effector and every control point, and the cost rows
         W, w, A, b, gap, on = rows(Ph, J)
-        if self._limited_list:
-            self._limit_rows(ql, A, b)
+        for i, j, lo_edge, hi_edge in self._bands:
+            if ql[j] < lo_edge or ql[j] > hi_edge:
+                self._limit_row(i, j, ql[j], lo_edge, hi_edge, A, b)
         lower, upper = self._box(ql)
-        x_tilde, down = float(Ph[0, 2]) - goal.height, acos(min(1.0, max(-1.0, -float(Ph[-1, 2]))))
-        return QP(A, b, self.lam, W, w, lower, upper), x_tilde, down, Ph[0, :3].copy(), gap, on
+        position = Ph[0, :3].copy()
+        x_tilde, down = position.item(2) - goal.height, acos(min(1.0, max(-1.0, -Ph.item(-2))))
+        return QP(A, b, self.lam, W, w, lower, upper), x_tilde, down, position, gap, on
 
-    def _limit_rows(self, ql, A, b) -> None:
-        """Fill the joint-limit repulsion rows (the last rows of ``A``, ``b``; module docstring) in place."""
-        band, first = self.limit_band, len(b) - len(self._limited_list)
-        for i, (j, lo_edge, hi_edge) in enumerate(zip(self._limited_list, self._band_lo_list, self._band_hi_list)):
-            lo, hi = (lo_edge - ql[j]) / band, (ql[j] - hi_edge) / band  # depth s_i into a band where > 0
-            if lo > 0.0 or hi > 0.0:
-                lo, hi = max(lo, 0.0), max(hi, 0.0)
-                s = self._sqrt_w_limit * (lo + hi)
-                A[first + i, j], b[first + i] = s, -s * self.k_limit * band * (lo - hi)
+    def _limit_row(self, i, j, x, lo_edge, hi_edge, A, b) -> None:
+        """Fill row i of the joint-limit repulsion (the last rows of ``A``, ``b``; module docstring) for
+        joint j at ``x``, inside a band: depth s_i into the band before the lower or upper limit."""
+        band = self.limit_band
+        lo, hi = max((lo_edge - x) / band, 0.0), max((x - hi_edge) / band, 0.0)
+        s, row = self._sqrt_w_limit * (lo + hi), len(b) - len(self._bands) + i
+        A[row, j], b[row] = s, -s * self.k_limit * band * (lo - hi)
 
     # ------------------------------------------------------------------ solve
     def solve(self, qp: QP):
@@ -347,7 +347,7 @@ class Controller:
             sol = self.solve(qp.soften(4, RHO_SOFT))  # the region rows come first
             status = "relaxed"
         if sol.status == "optimal":
-            qdot = sol.x[: self.arm.n]
+            qdot = sol.x if status == "optimal" else sol.x[: self.arm.n]
         else:
             qdot = np.zeros(self.arm.n)
             status = "infeasible-safe-stop" if sol.status == "infeasible" else "solver-failed"
