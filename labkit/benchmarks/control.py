@@ -4,8 +4,9 @@ The JACO in the paper's scene with the paper's constraint set (§3.3): 7 planes 
 faces, table, 2 walls), 3 object cylinders (6 rows), joint limits and velocity limits,
 on the 300 states of a 3 s control loop (100 Hz), so that every backend sees the QPs of
 real use. Each backend's step is split into kinematics (end effector, control points and
-tool axis with their Jacobians), rows (VFI rows, task rows, joint box) and solve, each
-timed on its own; the backends are measured side by side in one run (their calls
+tool axis with their Jacobians), rows (what the step builds from them: VFI rows, task
+rows, joint box; the logged clearances are computed when read) and solve, each timed on
+its own; the backends are measured side by side in one run (their calls
 interleaved), with the ratios of their medians as rows of their own. The same split is
 measured for the default backend with the JACO's control points on the links
 (:data:`labkit.robot.jaco.CONTROL_POINTS`), whose rows guard the whole arm.
@@ -26,7 +27,7 @@ Q_READY = np.array([3.413, 3.458, 1.142, 3.397, -0.963, 1.309])
 TARGETS = {"step": 40.0, "rows": 12.0, "solve": 12.0}
 
 NAMES = {"daqp": "DAQP", "osqp": "OSQP", "cvxpy": "cvxpy"}
-SOLVERS = {"daqp": "DAQP, dense active set", "osqp": "OSQP, warm, eps 1e-6 + polish", "cvxpy": "cvxpy DPP, Clarabel"}
+SOLVERS = {"daqp": "dense active set", "osqp": "warm, eps 1e-6 + polish", "cvxpy": "DPP, Clarabel"}
 
 
 def _setup():

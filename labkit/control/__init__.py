@@ -4,7 +4,7 @@
   Cylinder (semi-infinite, cut by a plane); the sign conventions.
 - :mod:`~labkit.control.distances` — distances of a robot point and their Jacobians.
 - :mod:`~labkit.control.vfi` — row builders returning ``(W, w)`` blocks (eq. 3-6, joints).
-- :mod:`~labkit.control.qp` — eq. (2) as a :class:`QP`, cvxpy and OSQP backends.
+- :mod:`~labkit.control.qp` — eq. (2) as a :class:`QP`; DAQP (the loop), OSQP and cvxpy backends.
 - :mod:`~labkit.control.controller` — :class:`Goal`, :class:`Controller`,
   :class:`StepResult`, :func:`simulate` (kinematic closed loop).
 - :mod:`~labkit.control.viz` — the course figures of stages 5-6 (``FIGURES``).

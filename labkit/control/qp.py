@@ -31,20 +31,23 @@ Clarabel at 1e-10):
 =====================================  ==========  ================  =============
 candidate                              median us   max |x - cvxpy|   max violation
 =====================================  ==========  ================  =============
-DAQP 0.11.0, ``daqp.solve``            11.7        7e-08             4e-15
-DAQP 0.11.0, ``Model.update + solve``  11.5        7e-08             5e-15
-quadprog 0.1.14                        20.1        7e-08             1e-16
-ProxSuite 0.8.0, dense, ``update``     100.6       3e-05             4e-10
-OSQP 1.1.3 (:class:`OsqpQP`)           44.8        7e-08             1e-16
-cvxpy / Clarabel (:class:`CvxpyQP`)    1355        --                0
+DAQP 0.11.0, ``daqp.solve``            11.2        9e-08             4e-15
+DAQP 0.11.0, ``Model.update + solve``  10.7        9e-08             5e-15
+quadprog 0.1.14                        19.4        9e-08             1e-16
+ProxSuite 0.8.0, dense, ``update``     110         3e-05             4e-10
+OSQP 1.1.3 (:class:`OsqpQP`)           45.3        9e-08             1e-16
+cvxpy / Clarabel (:class:`CvxpyQP`)    1252        --                0
 =====================================  ==========  ================  =============
 
-DAQP is the fastest and as exact as quadprog; it is MIT-licensed plain C with no
-dependency, maintained (0.11.0 is of 2026) and regularises a singular ``H`` itself
-(``lam = 0``). quadprog is twice as slow, GPL-licensed and needs a strictly positive
-definite ``H``; ProxSuite (through its ``cmeel`` packaging) is slower still and looser
-at the same tolerance. The solve is called without warm start: DAQP's ``Model`` reuses
-its workspace but, with ``H`` and ``W`` new every step, saves nothing measurable.
+On 300 random states (some infeasible) and with the three control points (40 and 48
+rows) the order stays: DAQP 12-14 us, quadprog 20-23, OSQP 76-164, ProxSuite 138-253,
+Clarabel 1.2-1.6 ms; all but ProxSuite agree with Clarabel to 1e-7 and on which QPs
+are infeasible. DAQP is the fastest and as exact as quadprog; it is MIT-licensed plain C
+with no dependency, maintained (0.11.0 is of 2026) and regularises a singular ``H``
+itself (``lam = 0``). quadprog is twice as slow, GPL-licensed and needs a strictly
+positive definite ``H``; ProxSuite (through its ``cmeel`` packaging) is ten times slower
+and looser at the same tolerance. :class:`DaqpQP` calls ``daqp.solve``: DAQP's ``Model``
+reuses its workspace but, with ``H`` and ``W`` new every step, saves under 1 us.
 
 """
 from __future__ import annotations

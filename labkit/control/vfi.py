@@ -161,20 +161,19 @@ class JointBox:
     continuous joints keep ``[-qd_max, qd_max]``, the others are clipped in scalar arithmetic."""
 
     def __init__(self, arm, eta: float):
-        self._eta, self._n = float(eta), arm.n
-        self._box = (-arm.qd_max).tolist() + arm.qd_max.tolist()  # [lower; upper] of continuous joints
+        self._eta, self._lo, self._hi = float(eta), -arm.qd_max, arm.qd_max.copy()
         finite = np.isfinite(arm.q_min) | np.isfinite(arm.q_max)
         self._limited = [(int(j), float(arm.q_min[j]), float(arm.q_max[j]), float(arm.qd_max[j]))
                          for j in np.flatnonzero(finite)]
 
     def __call__(self, q) -> tuple:
         """``(lower, upper)`` at ``q`` (an array or a list)."""
-        box, eta, n = self._box.copy(), self._eta, self._n
+        lower, upper, eta = self._lo.copy(), self._hi.copy(), self._eta
         for j, q_min, q_max, v in self._limited:
             x = q[j]
-            box[j], box[n + j] = min(max(eta * (q_min - x), -v), v), min(max(eta * (q_max - x), -v), v)
-        box = np.array(box)
-        return box[:n], box[n:]
+            lower[j] = min(max(eta * (q_min - x), -v), v)
+            upper[j] = min(max(eta * (q_max - x), -v), v)
+        return lower, upper
 
 
 class RowPass:
@@ -267,22 +266,23 @@ class RowPass:
         self._thr, self._floor, self._swap, self._eta = thr, floor, swap, eta
         self._m, self._total, self._X = m, total, X
         self.n_rows = m
-        self._sum = np.kron(np.eye(len(pairs)), np.ones((3, 1)))  # (X, pairs): sums of threes
         self._side_rows = np.array([index[(k, "side", c)] for k, c in pairs], dtype=np.intp)
+        self._sum = np.zeros((X, total))  # sums the squared radial vectors in threes into the side rows
+        for n_pair, row in enumerate(self._side_rows):
+            self._sum[3 * n_pair:3 * n_pair + 3, row] = 1.0
         self._side_R = np.array([R[c] + r[k] for k, c in pairs])
         self._side_V = np.array([index[(k, "side", c)] * 3 * S + 3 * k + e for k, c in pairs for e in range(3)],
                                 dtype=np.intp)
 
     def __call__(self, Ph, J) -> tuple:
-        """``(W, w, A, b, clearance, on)`` for the stacked kinematics ``Ph``, ``J`` (class docstring)."""
+        """``(W, w, A, b, gap, on)`` for the stacked kinematics ``Ph``, ``J`` (class docstring)."""
         m, total, X, V = self._m, self._total, self._X, self._V
         big = Ph.ravel() @ self._B
         gap = big[:total]
-        if X:
+        if X:  # the sides: D = |radial|^2 into their gaps, -2 radial into V
             V.put(self._side_V, big[total + X:])
             radial = big[total:total + X]
-            D = (radial * radial) @ self._sum
-            gap.put(self._side_rows, gap.take(self._side_rows) + D)
+            gap += (radial * radial) @ self._sum
         rows = V @ J.reshape(-1, J.shape[2])
         on = gap.take(self._swap) < self._thr
         rhs = gap * self._eta
