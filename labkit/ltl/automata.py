@@ -12,7 +12,14 @@ Construction, in three steps:
    successor. The splits form a reduced ordered decision diagram per state whose
    leaves are successor states (a multi-terminal BDD), canonical for the transition
    function; with an *exclusive* alphabet, setting a proposition true sets the other
-   propositions of its group false, so impossible letters never appear.
+   propositions of its group false, so impossible letters never appear. A *capacity*
+   group (at most k of its propositions true, k ≥ 2: k objects fit at a label with k
+   locations) is applied afterwards: every diagram is composed with the projection π
+   that reads a letter as its largest prefix, in AP order, within the capacities
+   (:func:`_project`). π is the identity on possible letters and maps every letter to a
+   possible one, so the composed diagram depends only on what the state does with
+   possible letters: canonical again, and the states reached only through impossible
+   letters drop out.
 3. **Minimisation** by Moore partition refinement on those diagrams (relabel leaves by
    block, compare canonical diagrams), then states renumbered breadth-first from the
    initial state.
@@ -275,6 +282,9 @@ class DFA:
     accepting : frozenset of int
     exclusive : tuple of frozenset
         Groups of names of which at most one is true in a letter (empty: all letters).
+    capacity : tuple of (frozenset, int)
+        Groups of names of which at most k ≥ 2 are true in a letter (k objects at a label
+        with k locations); only groups the automaton's propositions can exceed.
     formula : Formula or None
         The formula the automaton was built from, if any.
     nodes, roots : tuple
@@ -292,12 +302,15 @@ class DFA:
     roots: tuple
     exclusive: tuple = ()
     formula: Formula | None = None
+    capacity: tuple = ()
 
     def __post_init__(self):
         object.__setattr__(self, "_index", {name: i for i, name in enumerate(self.ap)})
         object.__setattr__(self, "_rows", tuple({} for _ in range(self.n_states)))
         object.__setattr__(self, "_group_masks", tuple(
             sum(1 << self._index[n] for n in g) for g in self.exclusive))
+        object.__setattr__(self, "_capacity_masks", tuple(
+            (sum(1 << self._index[n] for n in g), k) for g, k in self.capacity))
 
     def __repr__(self):
         return f"<DFA {self.n_states} states, {self.n_edges} edges, ap={list(self.ap)}>"
@@ -319,6 +332,11 @@ class DFA:
                 names = [n for i, n in enumerate(self.ap) if mask & g & (1 << i)]
                 raise AutomatonError(f"letter has {', '.join(names)} all true, but they are "
                                      f"mutually exclusive in this automaton's alphabet")
+        for g, k in self._capacity_masks:
+            if bin(mask & g).count("1") > k:
+                names = [n for i, n in enumerate(self.ap) if mask & g & (1 << i)]
+                raise AutomatonError(f"letter has {', '.join(names)} all true, but at most {k} "
+                                     f"of them can be in this automaton's alphabet")
         nodes, n = self.nodes, self.roots[state]
         while n >= 0:
             var, lo, hi = nodes[n]
@@ -384,7 +402,7 @@ class DFA:
             for mask, value, dst in _paths(self.nodes, root):
                 cubes.setdefault(dst, []).append((mask, value))
             for dst in sorted(cubes):
-                guard = minimal_guard(cubes[dst], lits, self._group_masks)
+                guard = minimal_guard(cubes[dst], lits, self._group_masks, self._capacity_masks)
                 out[(src, dst)] = guard if guard is not None else \
                     diagram_guard(self.nodes, root, dst, lits)
         return out
@@ -427,6 +445,7 @@ class DFA:
             "accepting": sorted(self.accepting),
             "sinks": [s for s in range(self.n_states) if self.is_sink(s)],
             "exclusive": [sorted(g) for g in self.exclusive],
+            "capacity": [{"names": sorted(g), "at_most": k} for g, k in self.capacity],
             "transitions": [{"src": s, "dst": d, "guard": str(g)} for (s, d), g in self.edges.items()],
         }
 
@@ -450,6 +469,8 @@ class DFA:
                  f"AP: {', '.join(self.ap) or '(none)'}"]
         if self.exclusive:
             lines.append("exclusive: " + "; ".join(", ".join(sorted(g)) for g in self.exclusive))
+        for g, k in self.capacity:
+            lines.append(f"at most {k} of: {', '.join(sorted(g))}")
         sinks = [s for s in range(self.n_states) if self.is_sink(s)]
         lines.append(f"initial: {self.initial}   accepting: {sorted(self.accepting)}"
                      + (f"   sink: {sinks}" if sinks else ""))
@@ -473,6 +494,77 @@ def _groups(exclusive, ap) -> tuple:
     return tuple(sorted(out, key=sorted))
 
 
+def _capacities(capacity, ap) -> tuple:
+    """``(exclusive, capacity)``: the binding groups ``(names, k)`` restricted to ``ap``, those
+    with k = 1 as exclusive groups, the others (k ≥ 2, or 0) as sorted ``(frozenset, k)``."""
+    if capacity is None:
+        return (), ()
+    names = set(ap)
+    exclusive, groups = set(), set()
+    for item in capacity:
+        try:
+            g, k = item
+        except (TypeError, ValueError):
+            raise AutomatonError(f"capacity must hold (names, k) pairs, got {item!r}") from None
+        if isinstance(g, str) or isinstance(k, bool) or not isinstance(k, int) or k < 0:
+            raise AutomatonError(f"capacity must hold (names, k) pairs with k >= 0, got {item!r}")
+        g = frozenset(g) & names
+        if len(g) > k:
+            (exclusive if k == 1 else groups).add(g if k == 1 else (g, k))
+    return tuple(exclusive), tuple(sorted(groups, key=lambda t: (sorted(t[0]), t[1])))
+
+
+def _project(store: _Store, roots, groups, index) -> list:
+    """Every diagram of ``roots`` composed with π, the capacity projection (module doc).
+
+    π reads a letter's propositions in AP order and keeps a true one only while each of its
+    groups ``(names, k)`` has kept fewer than k; it is the identity on possible letters.
+    The result is built in ``store`` (exclusive mates included), so it is that store's
+    canonical diagram of a function of the possible letters alone.
+    """
+    if not groups:
+        return list(roots)
+    member: dict = {}
+    for j, (names, _) in enumerate(groups):
+        for name in names:
+            member.setdefault(index[name], []).append(j)
+    order = sorted(member)
+    left = [tuple(sum(1 for n in names if index[n] >= v) for names, _ in groups) for v in order]
+    mates = {v: sum(1 << m for m in ms) for v, ms in store.mates.items()}
+    memo: dict = {}
+
+    def go(n, i, budget, forced):
+        if n < 0:
+            return n
+        var, lo, hi = store.nodes[n]
+        if i == len(order) or all(b >= c for b, c in zip(budget, left[i])):   # π keeps the rest
+            vars_ = tuple(v for v in range(var, forced.bit_length()) if forced >> v & 1)
+            return store.zero(n, vars_) if vars_ else n
+        c = order[i]
+        budget = tuple(min(b, m) for b, m in zip(budget, left[i]))
+        forced &= ~((1 << min(var, c)) - 1)
+        key = (n, i, budget, forced)
+        r = memo.get(key)
+        if r is not None:
+            return r
+        if var < c:                                   # a variable outside every capacity group
+            if forced >> var & 1:
+                r = go(lo, i, budget, forced)
+            else:
+                r = store.mk(var, go(lo, i, budget, forced), go(hi, i, budget, forced | mates.get(var, 0)))
+        else:                                         # decide capacity variable c
+            n0, n1 = (lo, hi) if var == c else (n, n)
+            if forced >> c & 1 or any(budget[j] == 0 for j in member[c]):
+                r = go(n0, i + 1, budget, forced)     # π drops it
+            else:
+                used = tuple(b - (j in member[c]) for j, b in enumerate(budget))
+                r = store.mk(c, go(n0, i + 1, budget, forced), go(n1, i + 1, used, forced | mates.get(c, 0)))
+        memo[key] = r
+        return r
+
+    return [go(r, 0, tuple(k for _, k in groups), 0) for r in roots]
+
+
 def _mates(groups, index) -> dict:
     mates = {}
     for g in groups:
@@ -481,7 +573,7 @@ def _mates(groups, index) -> dict:
     return {v: tuple(sorted(m)) for v, m in mates.items()}
 
 
-def to_dfa(formula, exclusive=None) -> DFA:
+def to_dfa(formula, exclusive=None, capacity=None) -> DFA:
     """The minimal complete DFA of a co-safe formula (paper §3.2).
 
     Parameters
@@ -492,6 +584,11 @@ def to_dfa(formula, exclusive=None) -> DFA:
         Groups of propositions of which at most one is true in any letter, e.g. per
         object its ``obj@label`` propositions (an object is in one place). The
         automaton is then built and minimised over the possible letters only.
+    capacity : iterable of (iterable of str, int), optional
+        Groups ``(names, k)`` of which at most k are true in any letter, e.g. per label
+        its ``obj@label`` propositions and its number of locations (k objects fit at a
+        label with k locations). Letters beyond a capacity are impossible too: the
+        automaton is minimal over the letters both constraints allow.
 
     Returns
     -------
@@ -518,13 +615,21 @@ def to_dfa(formula, exclusive=None) -> DFA:
     (8, 20, parse('p0'))
     >>> to_dfa("a U b").describe().splitlines()[2]
     'initial: 0   accepting: [2]   sink: [1]'
+
+    Two objects at a label with one location, three at a label with two:
+
+    >>> to_dfa("F(a@s & b@s)", capacity=[(["a@s", "b@s"], 1)]).n_states      # a rejecting sink
+    1
+    >>> to_dfa("F(a@t & b@t & c@t) | F d", capacity=[(["a@t", "b@t", "c@t"], 2)]).edges[(0, 1)]
+    parse('d')
     """
     if isinstance(formula, str):
         formula = parse(formula)
     phi = check_cosafe(formula)
     ap = tuple(sorted(formula.aps))
     index = {name: i for i, name in enumerate(ap)}
-    groups = _groups(exclusive, ap)
+    single, capacity = _capacities(capacity, ap)
+    groups = _groups(tuple(exclusive or ()) + single, ap)
     mates = _mates(groups, index)
     cof = _Cofactors(index, mates)
     store = _Store(mates=mates)
@@ -566,8 +671,8 @@ def to_dfa(formula, exclusive=None) -> DFA:
             u = unrolled[psi] = _unroll(psi)
         roots.append(build(u))
     accepting = frozenset(s for s, (_, b) in enumerate(keys) if b)
-    nodes, roots = _compact(store, roots)
-    raw = DFA(ap, len(keys), 0, accepting, nodes, roots, groups, formula)
+    nodes, roots = _compact(store, _project(store, roots, capacity, index))
+    raw = DFA(ap, len(keys), 0, accepting, nodes, roots, groups, formula, capacity)
     return minimize(raw)
 
 
@@ -619,11 +724,11 @@ def minimize(dfa: DFA) -> DFA:
     roots = _relabel(store, [dfa.roots[s] for s in reps], final)
     nodes, roots = _compact(store, roots)
     accepting = frozenset(number[block[s]] for s in order if s in dfa.accepting)
-    return DFA(dfa.ap, len(number), 0, accepting, nodes, roots, dfa.exclusive, dfa.formula)
+    return DFA(dfa.ap, len(number), 0, accepting, nodes, roots, dfa.exclusive, dfa.formula, dfa.capacity)
 
 
 def from_edges(ap, n_states: int, initial: int, accepting, edges, exclusive=None,
-               formula=None, complete: bool = False) -> DFA:
+               formula=None, complete: bool = False, capacity=None) -> DFA:
     """A DFA from explicit edges ``(src, guard, dst)`` with Boolean guards over ``ap``.
 
     Parameters
@@ -637,6 +742,8 @@ def from_edges(ap, n_states: int, initial: int, accepting, edges, exclusive=None
         As for :func:`to_dfa`; letters it forbids need no edge.
     complete : bool
         Send letters without an edge to a new rejecting sink instead of raising.
+    capacity : iterable of (names, k), optional
+        As for :func:`to_dfa`; letters beyond a capacity need no edge either.
 
     Raises
     ------
@@ -653,9 +760,11 @@ def from_edges(ap, n_states: int, initial: int, accepting, edges, exclusive=None
     """
     ap = tuple(sorted(set(ap)))
     index = {name: i for i, name in enumerate(ap)}
-    groups = _groups(exclusive, ap)
+    single, capacity = _capacities(capacity, ap)
+    groups = _groups(tuple(exclusive or ()) + single, ap)
     mates = _mates(groups, index)
     cof = _Cofactors(index, mates)
+    limits = [({index[n] for n in g}, k) for g, k in capacity]
     out = [[] for _ in range(n_states)]
     if not 0 <= initial < n_states:
         raise AutomatonError(f"initial state {initial} is not among the {n_states} states")
@@ -696,6 +805,8 @@ def from_edges(ap, n_states: int, initial: int, accepting, edges, exclusive=None
             return ~targets.pop()
         var = min(present)
         lo = tuple((cof.split(g, var)[0], d) for g, d in items)
+        if any(var in g and sum(v in g for v, true in path if true) >= k for g, k in limits):
+            return build(src, lo, path + ((var, False),))          # var cannot be true here
         hi = tuple((cof.split(g, var)[1], d) for g, d in items)
         return store.mk(var, build(src, lo, path + ((var, False),)),
                         build(src, hi, path + ((var, True),)))
@@ -705,8 +816,8 @@ def from_edges(ap, n_states: int, initial: int, accepting, edges, exclusive=None
     if sink[0] is not None:
         roots.append(~sink[0])
         n += 1
-    nodes, roots = _compact(store, roots)
-    return DFA(ap, n, initial, accepting, nodes, roots, groups, formula)
+    nodes, roots = _compact(store, _project(store, roots, capacity, index))
+    return DFA(ap, n, initial, accepting, nodes, roots, groups, formula, capacity)
 
 
 def _show(path, ap) -> str:

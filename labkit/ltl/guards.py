@@ -20,10 +20,11 @@ from labkit.ltl.syntax import TRUE, FALSE, And, Formula, Not, Prop, conj, disj
 __all__ = ["minimal_guard", "diagram_guard"]
 
 
-def minimal_guard(cubes, lits, group_masks):
+def minimal_guard(cubes, lits, group_masks, capacity=()):
     """A small sum of products for the union of disjoint ``cubes`` (``(mask, value)``
     bit pairs over the propositions); ``lits[i]`` is ``(!p_i, p_i)``; ``group_masks`` are
-    the exclusive groups as bitmasks (their impossible letters are don't-cares).
+    the exclusive groups as bitmasks and ``capacity`` holds ``(mask, k)`` pairs, at most k
+    true (their impossible letters are don't-cares).
     ``None`` when more than 12 propositions are involved (use :func:`diagram_guard`)."""
     support = 0
     for mask, _ in cubes:
@@ -45,10 +46,11 @@ def minimal_guard(cubes, lits, group_masks):
         base = to_local(value)
         for sub in range(1 << len(free)):
             on.add(base | sum(1 << free[b] for b in range(len(free)) if sub >> b & 1))
-    groups = [to_local(g) for g in group_masks if bin(g & support).count("1") > 1]
+    groups = [(to_local(g), 1) for g in group_masks if bin(g & support).count("1") > 1]
+    groups += [(to_local(g), c) for g, c in capacity if bin(g & support).count("1") > c]
     if not groups and len(cubes) == 1:
         return _cube(*cubes[0], lits)
-    dc = {m for m in range(1 << k) if any((m & g) & ((m & g) - 1) for g in groups)} - on
+    dc = {m for m in range(1 << k) if any(bin(m & g).count("1") > c for g, c in groups)} - on
     full = (1 << k) - 1
     if len(on) + len(dc) == 1 << k:
         return TRUE

@@ -5,7 +5,8 @@ labels, one edge per (source, target) pair: for our co-safe automata the accepti
 loops on ``true``, so Büchi acceptance on infinite words and acceptance of a finite
 prefix coincide (Spot's ``autfilt`` reads it). An exclusive alphabet is kept in a
 tool-specific header ``labkit-exclusive:`` (a list of AP numbers per group, groups
-separated by ``|``), which other tools ignore.
+separated by ``|``), capacities in ``labkit-capacity:`` (per group its k, then its AP
+numbers), which other tools ignore.
 
 :func:`from_hoa` reads what Spot prints (``ltl2tgba -D -B``, ``autfilt --sbacc``):
 state-based acceptance ``Inf(0)`` (or ``t`` / ``f``), explicit labels, one initial
@@ -80,6 +81,9 @@ def to_hoa(dfa) -> str:
     if dfa.exclusive:
         lines.append("labkit-exclusive: " + " | ".join(
             " ".join(str(index[n]) for n in sorted(g)) for g in dfa.exclusive))
+    if dfa.capacity:
+        lines.append("labkit-capacity: " + " | ".join(
+            " ".join(str(x) for x in (k, *sorted(index[n] for n in g))) for g, k in dfa.capacity))
     lines.append("--BODY--")
     edges = dfa.edges
     for s in range(dfa.n_states):
@@ -221,7 +225,7 @@ def from_hoa(text: str):
     if version != "v1":
         r.fail(f"unsupported HOA version {version}", line)
     n_states, start, aps, aliases, acceptance, name = None, [], None, {}, None, None
-    exclusive_idx = []
+    groups = {"labkit-exclusive:": [], "labkit-capacity:": []}
     while r.tok[0] == "header":
         _, h, line = r.tok
         r.take()
@@ -253,16 +257,16 @@ def from_hoa(text: str):
                                      f"automaton (Acceptance: 1 Inf(0), e.g. autfilt --sbacc)")
         elif h == "name:":
             name = r.string()
-        elif h == "labkit-exclusive:":
+        elif h in groups:
             group = []
             while r.tok[0] == "int" or r.tok[1] == "|":
                 v = r.take()
                 if v == "|":
-                    exclusive_idx.append(group)
+                    groups[h].append(group)
                     group = []
                 else:
                     group.append(int(v))
-            exclusive_idx.append(group)
+            groups[h].append(group)
         else:   # other headers (acc-name, properties, tool, ...): skip their values
             while r.tok[0] not in ("header", "body", "eof"):
                 r.take()
@@ -326,11 +330,12 @@ def from_hoa(text: str):
             edges.append((s, guard, d))
     if r.tok[1] != "--END--":
         r.fail(f"expected 'State:' or --END--, found {r.tok[1] or 'the end of the text'!r}")
-    exclusive = [[aps[i] for i in g if i < len(aps)] for g in exclusive_idx]
+    exclusive = [[aps[i] for i in g if i < len(aps)] for g in groups["labkit-exclusive:"]]
+    capacity = [([aps[i] for i in g[1:] if i < len(aps)], g[0]) for g in groups["labkit-capacity:"] if g]
     try:
         return from_edges(aps, n_states, start[0], accepting, edges,
                           exclusive=exclusive or None, complete=True,
-                          formula=_parse_name(name))
+                          formula=_parse_name(name), capacity=capacity or None)
     except AutomatonError as exc:
         raise AutomatonError(f"HOA automaton: {exc}") from None
 

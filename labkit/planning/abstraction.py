@@ -56,7 +56,12 @@ MOTION_EDGES = ((MOVE, MOVE), (MOVE, GRASP), (GRASP, HOLD), (HOLD, HOLD), (HOLD,
 
 
 class GraphTooLarge(LabkitError):
-    """A graph (R or P) grew past its node budget."""
+    """A graph (R or P) grew past its budget: ``kind`` is ``"nodes"`` (its node budget) or
+    ``"time"`` (its deadline), ``nodes`` how many it had then."""
+
+    def __init__(self, message: str, kind: str = "nodes", nodes: int = 0):
+        super().__init__(message)
+        self.kind, self.nodes = kind, nodes
 
 
 class Node(NamedTuple):
@@ -218,6 +223,24 @@ def abstraction(scene, max_nodes: int | None = None) -> Abstraction:
                     nxt.append(w)
                 g.add_edge(v, w)
         if max_nodes is not None and g.number_of_nodes() > max_nodes:
-            raise GraphTooLarge(f"abstraction R exceeds the budget of {max_nodes} nodes")
+            raise GraphTooLarge(f"abstraction R exceeds the budget of {max_nodes} nodes",
+                                nodes=g.number_of_nodes())
         frontier = nxt
     return Abstraction(g, v0)
+
+
+def abstraction_size(n_objects: int, n_locations: int) -> dict:
+    """|V_R| per action in closed form for n objects and k > n locations (plus ``inter``).
+
+    With P(k, n) = k!/(k−n)! placements: MOVE (k+1)·P(k,n), GRASP n·P(k,n), PLACE
+    n·P(k,n), HOLD n·(k+1)·P(k,n−1) — every valid node, so an upper bound on R for any
+    k ≥ n (with k = n no object can change place, and R is smaller).
+
+    >>> abstraction_size(4, 8)
+    {'MOVE': 15120, 'GRASP': 6720, 'PLACE': 6720, 'HOLD': 12096, 'total': 40656}
+    """
+    n, k, P = n_objects, n_locations, math.perm
+    sizes = {"MOVE": (k + 1) * P(k, n), "GRASP": n * P(k, n), "PLACE": n * P(k, n),
+             "HOLD": n * (k + 1) * P(k, n - 1)}
+    sizes["total"] = sum(sizes.values())
+    return sizes

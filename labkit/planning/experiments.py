@@ -10,6 +10,7 @@ import statistics
 import time
 
 from labkit.paper import TABLE1
+from labkit.planning.abstraction import abstraction_size  # noqa: F401  (the scale study's |V_R|)
 from labkit.planning.plan import plan_task
 from labkit.planning.scene import load_scene, make_scene
 
@@ -87,18 +88,3 @@ def scale_study(points, budget: int = 200_000, reps: int = 1) -> list:
     return out
 
 
-def abstraction_size(n_objects: int, n_locations: int) -> dict:
-    """|V_R| per action in closed form for n objects and k > n locations (plus ``inter``).
-
-    With P(k, n) = k!/(k−n)! placements: MOVE (k+1)·P(k,n), GRASP n·P(k,n), PLACE
-    n·P(k,n), HOLD n·(k+1)·P(k,n−1). (With k = n no object can change place: then R is
-    smaller, see the tests.)
-
-    >>> abstraction_size(4, 8)
-    {'MOVE': 15120, 'GRASP': 6720, 'PLACE': 6720, 'HOLD': 12096, 'total': 40656}
-    """
-    n, k, P = n_objects, n_locations, math.perm
-    sizes = {"MOVE": (k + 1) * P(k, n), "GRASP": n * P(k, n), "PLACE": n * P(k, n),
-             "HOLD": n * (k + 1) * P(k, n - 1)}
-    sizes["total"] = sum(sizes.values())
-    return sizes

@@ -19,16 +19,19 @@ which DFA states were reachable), never an exception or an endless search.
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from types import MappingProxyType
 
 from labkit.errors import LabkitError
-from labkit.planning.abstraction import GRASP, HOLD, MOVE, PLACE, Node
-from labkit.planning.product import Product, ProductTooLarge, explicit_product, explicit_search
+from labkit.ltl import to_dfa
+from labkit.planning.abstraction import GRASP, HOLD, MOVE, PLACE, Node, abstraction_size
+from labkit.planning.product import (HEURISTIC_NAMES, Product, ProductTooLarge, explicit_product,
+                                     explicit_search)
 from labkit.planning.scene import load_scene
 from labkit.planning.search import best_first
-from labkit.planning.task import Task, task_of
+from labkit.planning.task import Task, capacity_groups, task_of
 
 
 @dataclass(frozen=True)
@@ -162,7 +165,13 @@ class Plan:
 @dataclass(frozen=True)
 class PlanResult:
     """The outcome of :func:`plan_task`: ``found``, ``plan`` (or ``None``), ``reason``
-    (why no plan), and the search statistics printed by ``labkit plan --json``."""
+    (why no plan), and the search statistics printed by ``labkit plan --json``.
+
+    ``heuristic`` is the one asked for; ``heuristic_used`` the one the search ran with
+    (:data:`labkit.planning.product.HEURISTIC_NAMES`) and ``heuristic_fallback`` why a
+    stronger one was not used. ``budget`` names the budget that stopped the search
+    (``"nodes"``, ``"time"``, ``"memory"``; ``None`` when it ended by itself), and
+    ``bound`` is then the least cost any plan can still have."""
 
     found: bool
     plan: Plan | None
@@ -177,6 +186,10 @@ class PlanResult:
     seconds: float
     labels: object
     reachable_dfa_states: tuple = ()
+    heuristic_used: str = "none"
+    heuristic_fallback: str = ""
+    budget: str | None = None
+    bound: float | None = None
 
     @property
     def formula(self):
@@ -193,32 +206,57 @@ class PlanResult:
         """The plan's cost, ``None`` when no plan was found."""
         return self.plan.cost if self.plan is not None else None
 
+    @property
+    def summary(self) -> str:
+        """The outcome in one sentence: how many actions, that the task already holds or asks
+        for nothing, or why there is no plan."""
+        if not self.found:
+            return self.reason if self.budget else f"no plan: {self.reason}"
+        if len(self.plan):
+            unit = "actions" if self.cost_kind == "unit" else "m of end-effector travel"
+            return f"{len(self.plan)} actions, cost {self.plan.cost:.3f} {unit}"
+        dfa = self.dfa
+        if all(z in dfa.accepting for z in dfa.successors[dfa.initial]):
+            return "the task asks for nothing: it holds once anything is observed, so the plan is the start alone"
+        return "the task already holds at the start: the plan is the start alone, no action"
+
+    @property
+    def search(self) -> str:
+        """How P was searched, in words: the method and the heuristic actually used."""
+        if self.method == "explicit":
+            return "explicit product, networkx Dijkstra"
+        if self.heuristic_used == "none":
+            return "on the fly, Dijkstra"
+        text = f"on the fly, A* ({HEURISTIC_NAMES[self.heuristic_used]})"
+        return f"{text[:-1]}; fallback: {self.heuristic_fallback})" if self.heuristic_fallback else text
+
     def to_json(self) -> dict:
         """The ``labkit plan --json`` object (keys listed in the issue, plus context)."""
         return {
             "found": self.found, "task": self.task.name, "formula": str(self.formula),
-            "method": self.method, "cost_kind": self.cost_kind, "heuristic": self.heuristic,
+            "summary": self.summary, "method": self.method, "cost_kind": self.cost_kind,
+            "heuristic": self.heuristic, "heuristic_used": self.heuristic_used,
+            "heuristic_fallback": self.heuristic_fallback or None,
             "plan": self.plan.to_json() if self.plan is not None else [],
             "cost": self.cost, "abstraction_nodes": self.abstraction_nodes,
             "product_nodes": self.product_nodes, "expanded": self.expanded,
             "seconds": self.seconds, "labels": dict(self.labels),
             "dfa": {"states": self.dfa.n_states, "edges": self.dfa.n_edges},
-            "reason": self.reason, "reachable_dfa_states": list(self.reachable_dfa_states),
+            "reason": self.reason, "budget": self.budget, "bound": self.bound,
+            "reachable_dfa_states": list(self.reachable_dfa_states),
         }
 
     def describe(self) -> str:
         """A human summary: the narrated plan, or the reason there is none."""
-        name = f"task {self.task.name}: " if self.task.name.isidentifier() else "task: "
+        name = f"task {self.task.name}: " if self.task.named else "task: "
         head = (f"{name}{self.formula}\n"
-                f"DFA {self.dfa.n_states} states / {self.dfa.n_edges} edges; {self.method} search "
-                f"({self.heuristic if self.method == 'onthefly' else 'networkx Dijkstra'}), "
+                f"DFA {self.dfa.n_states} states / {self.dfa.n_edges} edges; {self.search}, "
                 f"{self.cost_kind} cost: {self.product_nodes} product nodes, {self.expanded} "
                 f"expanded, {self.abstraction_nodes} abstraction nodes, {self.seconds * 1e3:.1f} ms")
         if not self.found:
-            return f"{head}\nno plan: {self.reason}"
+            return f"{head}\n{self.summary}"
         lines = [f"{k:3d}. {s.text}  [z={s.dfa_state}]" for k, s in enumerate(self.plan.steps)]
-        unit = "actions" if self.cost_kind == "unit" else "m of end-effector travel"
-        return f"{head}\nplan: {len(self.plan)} actions, cost {self.plan.cost:.3f} {unit}\n" + "\n".join(lines)
+        return f"{head}\nplan: {self.summary}\n" + "\n".join(lines)
 
 
 METHODS = ("onthefly", "explicit")
@@ -227,6 +265,9 @@ paper's explicit product + networkx Dijkstra."""
 HEURISTICS = ("dfa", "distance", "none")
 """A* heuristics of the on-the-fly search (``--heuristic``): relaxed-DFA distance, plain
 DFA distance, or none (Dijkstra)."""
+NODE_BYTES = {"onthefly": 400, "explicit": 2000}
+"""Memory per product node (bytes, measured; the explicit product holds networkx graphs)."""
+BUDGETS = {"nodes": "the node budget", "time": "the time budget", "memory": "the memory"}
 
 
 def _plan_from(path, product, cost_kind: str, task: Task) -> Plan:
@@ -237,8 +278,42 @@ def _plan_from(path, product, cost_kind: str, task: Task) -> Plan:
     return Plan(nodes, run, letters, product.scene.object_names, cost, cost_kind, task)
 
 
+def memory_room() -> float:
+    """Bytes this process may still allocate: the system's available memory, or less when an
+    address-space limit (``ulimit -v``) is nearer; ``inf`` where neither can be read."""
+    room = math.inf
+    try:
+        import resource
+
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    room = int(line.split()[1]) * 1024
+        soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+        if soft != resource.RLIM_INFINITY:
+            with open("/proc/self/statm") as f:
+                used = int(f.read().split()[0]) * resource.getpagesize()
+            room = min(room, soft - used)
+    except (ImportError, OSError, ValueError, IndexError):
+        pass
+    return max(room, 0)
+
+
+def _never(task: Task, scene) -> str:
+    """Why the DFA has no accepting state reachable from its initial state, in words."""
+    groups = [(label, sorted(g & task.aps), k) for label, (g, k) in zip(scene.labels, capacity_groups(scene))
+              if len(g & task.aps) > k]
+    if groups:
+        loose = to_dfa(task.formula, exclusive=scene.exclusive_groups())
+        if loose.distance_to_accepting()[loose.initial] != math.inf:
+            full = "; ".join(f"{' and '.join(g)} at once, but {label} has {k} location{'s' * (k != 1)}"
+                             for label, g, k in groups)
+            return f"the task needs more objects at a label than it has locations: {full}"
+    return "the formula is unsatisfiable over the scene's physically possible letters"
+
+
 def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: str = "unit",
-              heuristic: str = "dfa", max_nodes: int | None = None) -> PlanResult:
+              heuristic: str = "dfa", max_nodes: int | None = None, timeout: float | None = None) -> PlanResult:
     """Plan ``task`` in ``scene``: the shortest accepting path of P = R × A_φ (§3.2).
 
     Parameters
@@ -258,7 +333,16 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
         :func:`labkit.planning.product.relaxed_distances`), A* with the plain DFA
         distance ``dfa.distance_to_accepting()``, or Dijkstra.
     max_nodes : int, optional
-        product node budget; past it the result is "no plan" saying so.
+        product node budget. The explicit method refuses before building when its size
+        bound (|V_R| in closed form times the DFA states) exceeds it.
+    timeout : float, optional
+        wall-clock budget (s) of the search.
+
+    A task that no physically possible word satisfies — a contradiction, or more objects at
+    a label at once than it has locations — gets "no plan" before any search. Past a budget,
+    or when memory would run out (:data:`NODE_BYTES` per node against :func:`memory_room`,
+    checked before building; or a ``MemoryError``), the result is "no plan" with ``budget``
+    set and the reason saying how far the search got.
 
     Returns
     -------
@@ -267,15 +351,21 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
     Examples
     --------
     >>> r = plan_task(None, "E meat@heat")
-    >>> r.found, len(r.plan), r.plan.narration()[-1]
-    (True, 5, 'PLACE meat at heat')
+    >>> r.found, len(r.plan), r.plan.narration()[-1], r.heuristic_used
+    (True, 5, 'PLACE meat at heat', 'relaxed-capacity')
+    >>> print(plan_task(None, "E(meat@heat & salad@heat)").summary)   # heat has one location
+    no plan: the task needs more objects at a label than it has locations: meat@heat and salad@heat at once, but heat has 1 location; no accepting DFA state is reachable from the start (DFA state 0)
     """
     if method not in METHODS:
         raise LabkitError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     if heuristic not in HEURISTICS:
         raise LabkitError(f"heuristic must be one of {', '.join(HEURISTICS)}, got {heuristic!r}")
+    for name, value in (("max_nodes", max_nodes), ("timeout", timeout)):
+        if value is not None and not value > 0:
+            raise LabkitError(f"{name} must be positive, got {value!r}")
     scene = load_scene(scene)
     t0 = time.perf_counter()
+    deadline = None if timeout is None else t0 + timeout
     task = task_of(scene, task)
     dfa = task.dfa
     product = Product(scene, dfa, cost, prune_sinks=(method == "onthefly"))
@@ -283,43 +373,78 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
                   heuristic=heuristic if method == "onthefly" else "none",
                   labels=MappingProxyType(scene.label_map))
     p0 = product.initial()
-    proof = None                      # why on-the-fly search need not start, if it need not
+    room = memory_room()
+    cap = math.inf if max_nodes is None else max_nodes
+    limit = min(cap, room // NODE_BYTES[method])         # past it, memory would run out
+    budget = "nodes" if limit == cap else "memory"
+
+    def stop(kind, n_prod, expanded, n_abs=0, bound=None, refused="", error=False):
+        """The "no plan" of a search that ``kind`` (a budget; ``error``: a MemoryError) stopped,
+        or that was ``refused`` before building."""
+        if kind == "nodes":
+            what = f"the node budget of {max_nodes} product nodes"
+        elif kind == "time":
+            what = f"the time budget of {timeout:g} s"
+        elif error:
+            what = "the memory (MemoryError)"
+        else:
+            what = (f"the memory: {room / 2**30:.2f} GiB free holds about {int(limit)} product nodes "
+                    f"(≈ {NODE_BYTES[method]} bytes each)")
+        seconds = time.perf_counter() - t0
+        if refused:
+            reason = f"refused before building: {refused}, over {what}"
+        else:
+            reason = (f"search stopped at {what}: {n_prod} product nodes generated, {expanded} expanded "
+                      f"in {seconds:.1f} s" + ("" if bound is None else f"; every plan costs at least {bound:g}"))
+        return PlanResult(False, None, reason, abstraction_nodes=n_abs, product_nodes=n_prod,
+                          expanded=expanded, seconds=seconds, budget=kind, bound=bound, **common)
+
+    if dfa.distance_to_accepting()[p0[1]] == math.inf:   # no search can help
+        reason = f"{_never(task, scene)}; no accepting DFA state is reachable from the start (DFA state {p0[1]})"
+        return PlanResult(False, None, reason, abstraction_nodes=1, product_nodes=1, expanded=0,
+                          seconds=time.perf_counter() - t0, reachable_dfa_states=(p0[1],), **common)
 
     if method == "explicit":
+        size = abstraction_size(len(scene.object_names), len(scene.location_names))["total"] * dfa.n_states
+        if size > limit:
+            return stop(budget, 0, 0, refused=f"the explicit product may have up to {size} nodes "
+                                              f"(|V_R| ≤ {size // dfa.n_states} in closed form × "
+                                              f"{dfa.n_states} DFA states)")
         try:
-            P = explicit_product(product, max_nodes=max_nodes)
+            P = explicit_product(product, max_nodes=None if limit == math.inf else int(limit), deadline=deadline)
         except ProductTooLarge as exc:
-            return PlanResult(False, None, str(exc), abstraction_nodes=0, product_nodes=max_nodes or 0,
-                              expanded=max_nodes or 0, seconds=time.perf_counter() - t0, **common)
+            return stop(budget if exc.kind == "nodes" else exc.kind, exc.nodes, exc.nodes)
+        except MemoryError:
+            return stop("memory", 0, 0, error=True)
         path, _ = explicit_search(P, product)
         n_abs = len({v for v, _ in P})
         n_prod, expanded = P.number_of_nodes(), P.number_of_nodes()
         reachable = tuple(sorted({z for _, z in P}))
     else:
         h = product.heuristic(heuristic) if heuristic != "none" else None
-        if product.is_dead(p0):
-            proof = f"the DFA state after v0's letter, {p0[1]}, is a rejecting sink"
-        elif h is not None and h(p0) == float("inf"):
-            proof = f"the {heuristic} heuristic is infinite at p0 (no accepting state lies beyond it)"
-        if proof:
-            path, n_abs, n_prod, expanded, reachable = None, 1, 1, 0, (p0[1],)
-        else:
-            found = best_first(p0, product.successors, product.is_accepting, h, max_nodes=max_nodes)
-            path = found.path
-            n_abs = len({v for v, _ in found.reached})
-            n_prod, expanded = found.generated, found.expanded
-            reachable = tuple(sorted({z for _, z in found.reached}))
+        used, fallback = (h.name, h.fallback) if h is not None else ("none", "")
+        common.update(heuristic_used=used, heuristic_fallback=fallback)
+        if h is not None and h(p0) == math.inf:
+            reason = (f"no accepting DFA state is reachable: the {HEURISTIC_NAMES[used]} heuristic is "
+                      f"infinite at p0 (no accepting state lies beyond it); accepting: {sorted(dfa.accepting)}")
+            return PlanResult(False, None, reason, abstraction_nodes=1, product_nodes=1, expanded=0,
+                              seconds=time.perf_counter() - t0, reachable_dfa_states=(p0[1],), **common)
+        found = best_first(p0, product.successors, product.is_accepting, h and h.fn,
+                           max_nodes=None if limit == math.inf else int(limit), deadline=deadline)
+        if found.stopped:
+            kind = budget if found.stopped == "nodes" else found.stopped
+            return stop(kind, found.generated, found.expanded, len({v for v, _ in found.reached}),
+                        found.bound, error=found.stopped == "memory")
+        path = found.path
+        n_abs = len({v for v, _ in found.reached})
+        n_prod, expanded = found.generated, found.expanded
+        reachable = tuple(sorted({z for _, z in found.reached}))
     seconds = time.perf_counter() - t0
 
     if path is None:
-        if max_nodes is not None and n_prod > max_nodes:
-            reason = f"gave up after {n_prod} product nodes (node budget {max_nodes})"
-        elif proof:
-            reason = f"no accepting DFA state is reachable: {proof}; accepting: {sorted(dfa.accepting)}"
-        else:
-            reason = (f"no accepting DFA state is reachable: searched all {n_prod} reachable product "
-                      f"nodes ({expanded} expanded); DFA states reached: {list(reachable)}, "
-                      f"accepting: {sorted(dfa.accepting)}")
+        reason = (f"no accepting DFA state is reachable: searched all {n_prod} reachable product "
+                  f"nodes ({expanded} expanded); DFA states reached: {list(reachable)}, "
+                  f"accepting: {sorted(dfa.accepting)}")
         return PlanResult(False, None, reason, abstraction_nodes=n_abs, product_nodes=n_prod,
                           expanded=expanded, seconds=seconds, reachable_dfa_states=reachable, **common)
     return PlanResult(True, _plan_from(path, product, cost, task), "", abstraction_nodes=n_abs,

@@ -17,8 +17,8 @@ the positions of the locations, :func:`labkit.planning.abstraction.travel`).
 """
 from __future__ import annotations
 
-import itertools
 import math
+from collections import Counter
 from dataclasses import dataclass, field
 
 from labkit.errors import LabkitError
@@ -113,37 +113,77 @@ class Product:
         """The smallest positive edge cost (each non-GRASP/PLACE edge costs at least this)."""
         return min(self._dist.values()) if self._dist else 0.0
 
-    def heuristic(self, kind: str = "dfa"):
+    def heuristic(self, kind: str = "dfa") -> "Heuristic":
         """An admissible A* heuristic ``p -> float`` (a lower bound on the remaining cost).
 
         ``kind="distance"``: the DFA distance to acceptance d(z) — every product edge
         advances the DFA by at most one transition. ``kind="dfa"``: the distance to
-        acceptance in a relaxed product of the DFA with what its letters can do
-        (:func:`relaxed_distances`), never below d(z) and usually much closer to the truth.
+        acceptance in a relaxed product of the DFA with what its letters can do and what
+        the labels can hold (:func:`relaxed_distances`), never below d(z) and usually
+        close to the truth; when that relaxation would be too large, the one without the
+        occupancy of the start (``"relaxed"``), then d(z). The :class:`Heuristic` says which
+        was used and why.
 
         Both count edges N. With ``metric`` cost only GRASP and PLACE edges are free and
         no two of them are consecutive (a GRASP is followed by a HOLD, a PLACE by a MOVE,
         both travel), so at least ⌊N/2⌋ of the next N edges travel, each by at least
         :meth:`min_travel`: the bound becomes ⌊N/2⌋ · min_travel.
         """
-        if kind == "distance":
-            d = _distances(self.dfa)
-            edges = lambda p: d[p[1]]  # noqa: E731
-        elif kind == "dfa":
-            edges = relaxed_distances(self)
-            if edges is None:                                  # relaxation too large: fall back
-                return self.heuristic("distance")
-        else:
+        if kind not in ("dfa", "distance"):
             raise LabkitError(f"unknown heuristic {kind!r} (dfa, distance)")
+        found, why = None, []
+        if kind == "dfa":
+            for occupancy in (True, False):
+                found = relaxed_distances(self, occupancy=occupancy)
+                if isinstance(found, str):
+                    why.append(found)
+                    found = None
+                else:
+                    break
+        if found is None:
+            d = _distances(self.dfa)
+            name, edges = "distance", (lambda p: d[p[1]])  # noqa: E731
+        else:
+            name, edges = ("relaxed-capacity" if occupancy else "relaxed"), found
+        fallback = "; ".join(why)
         if self.cost == "unit":
-            return edges
+            return Heuristic(edges, name, fallback)
         c = self.min_travel()
 
         def metric(p):
             n = edges(p)
             return n if n == math.inf else (n // 2) * c
 
-        return metric
+        return Heuristic(metric, name, fallback)
+
+
+@dataclass(frozen=True)
+class Heuristic:
+    """An A* heuristic as :meth:`Product.heuristic` built it: ``fn`` (``p -> float``), the
+    ``name`` of what it computes (:data:`HEURISTIC_NAMES`) and ``fallback``, why a stronger
+    one was not used ("" when none was skipped)."""
+
+    fn: object
+    name: str
+    fallback: str = ""
+
+    def __call__(self, p) -> float:
+        return self.fn(p)
+
+    @property
+    def description(self) -> str:
+        """``name`` in words, with the fallback's reason when there was one."""
+        text = HEURISTIC_NAMES[self.name]
+        return f"{text} (fallback: {self.fallback})" if self.fallback else text
+
+
+HEURISTIC_NAMES = {
+    "relaxed-capacity": "relaxed DFA with label capacities",
+    "relaxed": "relaxed DFA, without the start's occupancy",
+    "distance": "DFA distance",
+    "none": "none (Dijkstra)",
+}
+"""What each heuristic :meth:`Product.heuristic` can end up using computes, in words."""
 
 
 def _distances(dfa) -> dict:
@@ -164,130 +204,218 @@ def _gap(v, occupied: bool) -> int:
     return 2 if occupied else 0                                        # HOLD
 
 
-RELAXED_LIMIT = 300_000
-"""Largest relaxed product :func:`relaxed_distances` builds; beyond it A* uses d(z)."""
+RELAXED_LIMIT = 150_000
+"""Largest bound on the (DFA state, pattern) pairs for which :func:`relaxed_distances` builds
+the relaxation (|Q| times the patterns within capacity; the pairs explored are fewer)."""
 
 
-def relaxed_distances(product: Product, max_states: int = RELAXED_LIMIT):
+def relaxed_distances(product: Product, max_states: int | None = None, occupancy: bool = True):
     """The ``"dfa"`` heuristic: edges to acceptance in a relaxation of P, as ``p -> int``.
 
-    The relaxed state keeps what the DFA can see plus what limits how fast its letter
-    can change: ``(z, pattern, held, gap)``, where ``pattern`` gives, per object the
-    formula mentions, which of its propositions is true (at most one; none when it is
-    in the gripper or at a label the formula does not mention), ``held`` is the mentioned
-    object in the gripper (or none) and ``gap`` the edges that must pass before the next
-    GRASP or PLACE. Its moves, each one edge:
+    The relaxed state keeps what the DFA can see, what the labels can hold, and what
+    limits how fast the letter can change: ``(z, pattern, gap)``. ``pattern`` gives each
+    *tracked* object its place among its *options* — one of its labels the formula
+    names, "in the gripper", or "elsewhere"; ``gap`` is the number of edges that must pass
+    before the next GRASP or PLACE. With ``occupancy``, an object that starts at a label
+    the formula names for another object is tracked there too (options: its own labels
+    and its start label), so the relaxation knows that the label is full until it leaves.
+    Its moves, each one edge:
 
-    * wait — the letter stays: ``z ← δ(z, σ)``, ``gap ← max(gap − 1, 0)``;
-    * when ``gap = 0`` and nothing mentioned is held — GRASP object o: its pattern
-      becomes none, ``held ← o``, ``gap ← 2``;
-    * when ``gap = 0`` and o is held — PLACE o with any of its patterns (or none),
-      ``held ← none``, ``gap ← 2``.
+    * wait — the letter stays: ``z ← δ(z, σ)``, and gap becomes any of
+      ``max(gap − 1, 0) … 2``;
+    * when ``gap = 0`` and nothing tracked is held — GRASP object o: o goes to the
+      gripper, ``gap ← 2``;
+    * when ``gap = 0`` and o is held — PLACE o at one of its options or elsewhere, if the
+      label then holds at most as many tracked objects as it has locations; ``gap ← 2``.
 
-    Every path of P maps onto a path of this relaxation with as many edges (a GRASP is
-    at least three edges after a PLACE and vice versa, rules R1–R6; locations become
-    labels, unmentioned objects and the ``one object per location`` capacity are
-    dropped), so the relaxed distance, found once by a backward breadth-first search
-    from the accepting states, is an admissible heuristic for unit cost.
+    Why it is admissible (unit cost): map a product node to the relaxed state of its
+    z, of where each tracked object is (its label if that is one of its options, else
+    elsewhere; the gripper) and of :func:`_gap`. Every edge of P maps to a move: GRASP and
+    PLACE need ``gap = 0`` (a GRASP is at least three edges after a PLACE and vice versa,
+    rules R1–R6); a real placement fills a label with at most as many objects as it has
+    locations, so the tracked ones at it are no more; MOVE and HOLD leave the letter as
+    it is; untracked objects and where exactly "elsewhere" is are dropped. So every
+    accepting path of P from a node is a relaxed path from its image with as many edges,
+    and the relaxed distance — found by a backward breadth-first search from the
+    accepting states over the relaxed states reachable from p0's image — is a lower bound
+    on the remaining cost. It never falls below d(z): each move reads one letter.
 
-    Returns ``None`` when the relaxation would have more than ``max_states`` states
-    (many mentioned objects and a large DFA); :meth:`Product.heuristic` then falls back
-    to the plain DFA distance.
+    Returns a string (why) instead when the relaxation could have more than
+    ``max_states`` (default :data:`RELAXED_LIMIT`) (z, pattern) pairs — |Q| times the
+    patterns within capacity; :meth:`Product.heuristic` then tries the relaxation without
+    occupancy, then falls back to the plain DFA distance.
     """
+    max_states = RELAXED_LIMIT if max_states is None else max_states
     dfa, scene = product.dfa, product.scene
-    mentioned: dict = {}
-    for ap in sorted(dfa.ap):
+    labels = scene.label_map
+    own: dict = {}
+    for ap in dfa.ap:
         obj, _, lab = ap.partition("@")
-        mentioned.setdefault(obj, []).append((lab, ap))
-    objs = tuple(sorted(mentioned))
-    options = [tuple([None] + [lab for lab, _ in mentioned[o]]) for o in objs]
-    patterns = math.prod(len(o) for o in options)
-    size = 3 * dfa.n_states * (patterns + sum(patterns // len(o) for o in options))
-    if size > max_states:
-        return None
-    apname = {(i, lab): ap for i, o in enumerate(objs) for lab, ap in mentioned[o]}
-    letters: dict = {}
+        own.setdefault(obj, set()).add(lab)
+    named = set().union(*own.values()) if own else set()
+    start = dict(zip(scene.object_names, scene.arrangement0))
+    objs, options = [], []
+    for o in scene.object_names:
+        first = labels.get(start[o])
+        extra = {first} if occupancy and first in named else set()
+        if o in own or extra:
+            objs.append(o)
+            options.append(tuple(sorted(own.get(o, set()) | extra)))
+    # a pattern: per tracked object 0 (elsewhere), 1 (in the gripper) or 2 + j (option j)
+    index = {name: i for i, name in enumerate(dfa.ap)}
+    bits = [(0, 0) + tuple(1 << index[f"{o}@{lab}"] if f"{o}@{lab}" in index else 0 for lab in opts)
+            for o, opts in zip(objs, options)]
+    capacity = Counter(labels.values())
+    holders: dict = {}                                     # label -> [(object, digit)]
+    for i, opts in enumerate(options):
+        for j, lab in enumerate(opts):
+            holders.setdefault(lab, []).append((i, j + 2))
+    nz = dfa.n_states
+    bound = nz * _patterns(options, holders, capacity)
+    if bound > max_states:
+        return (f"the relaxed product {'with' if occupancy else 'without'} occupancy could reach "
+                f"{bound} (DFA state, pattern) pairs ({nz} DFA states, {len(objs)} tracked objects; "
+                f"limit {max_states})")
+    room = {(i, d): (capacity[lab], tuple(e for e in holders[lab] if e[0] != i))
+            for i, opts in enumerate(options) for d, lab in enumerate(opts, start=2)}
+    nodes, roots, accepting = dfa.nodes, dfa.roots, dfa.accepting
+    dead = {z for z in range(nz) if z not in accepting and dfa.is_sink(z)}
+    masks: dict = {}
+    steps: dict = {}
 
-    def sigma(pats) -> frozenset:
-        got = letters.get(pats)
+    def step(z, P):
+        mask = masks.get(P)
+        if mask is None:
+            mask = masks[P] = sum(b[d] for b, d in zip(bits, P))
+        got = steps.get((z, mask))
         if got is None:
-            got = letters[pats] = frozenset(apname[i, lab] for i, lab in enumerate(pats) if lab is not None)
+            n = roots[z]
+            while n >= 0:
+                var, lo, hi = nodes[n]
+                n = hi if mask >> var & 1 else lo
+            got = steps[z, mask] = ~n
         return got
 
-    step_cache: dict = {}
+    position = {o: scene.object_names.index(o) for o in objs}
 
-    def step(z, pats):
-        key = (z, pats)
-        got = step_cache.get(key)
-        if got is None:
-            got = step_cache[key] = dfa.step(z, sigma(pats))
-        return got
+    def image(arrangement, held):
+        """The pattern of a node: where each tracked object is, among its options."""
+        out = []
+        for o, opts in zip(objs, options):
+            lab = labels.get(arrangement[position[o]])
+            out.append(1 if o == held else opts.index(lab) + 2 if lab in opts else 0)
+        return tuple(out)
 
-    def moves(state):
-        z, pats, held, gap = state
-        yield (step(z, pats), pats, held, max(gap - 1, 0))
-        if gap:
-            return
-        if held < 0:
-            for i in range(len(objs)):
-                new = pats[:i] + (None,) + pats[i + 1:]
-                yield (step(z, new), new, i, 2)
-        else:
-            for lab in options[held]:
-                new = pats[:held] + (lab,) + pats[held + 1:]
-                yield (step(z, new), new, -1, 2)
+    v0, z0 = product.initial()
+    first = (image(v0.arrangement, None), z0)
+    ids = {first: 0}
+    order = [first]
+    wait_pred: list = [[]]
+    act_pred: list = [[]]
+    tracked = range(len(objs))
+    stop = dead | {z for z in accepting if dfa.successors[z] == (z,)}      # nothing to learn beyond
+    for k, (P, z) in enumerate(order):                    # forward: the pairs p0's image reaches
+        if z in stop:
+            continue
+        moves = [P]                                        # wait, then GRASP or PLACE
+        if 1 not in P:                                     # GRASP any tracked object
+            moves += [P[:i] + (1,) + P[i + 1:] for i in tracked]
+        else:                                              # PLACE it where it fits, or elsewhere
+            i = P.index(1)
+            moves.append(P[:i] + (0,) + P[i + 1:])
+            for d in range(2, len(options[i]) + 2):
+                cap, others = room[i, d]
+                if sum(P[j] == e for j, e in others) < cap:
+                    moves.append(P[:i] + (d,) + P[i + 1:])
+        preds = wait_pred
+        for Q in moves:
+            key = (Q, step(z, Q))
+            j = ids.get(key)
+            if j is None:
+                j = ids[key] = len(order)
+                order.append(key)
+                wait_pred.append([])
+                act_pred.append([])
+            preds[j].append(k)
+            preds = act_pred
 
-    accepting = set(dfa.accepting)
-    reverse: dict = {}
-    goals = []
-    for pats in itertools.product(*options):
-        helds = [-1] + [i for i, lab in enumerate(pats) if lab is None]
-        for z in range(dfa.n_states):
-            for held in helds:
-                for gap in (0, 1, 2):
-                    state = (z, pats, held, gap)
-                    if z in accepting:
-                        goals.append(state)
-                    for succ in moves(state):
-                        reverse.setdefault(succ, []).append(state)
-    dist = {state: 0 for state in goals}
-    frontier = goals
+    # backward breadth-first search over (pair, gap); see the docstring for the moves
+    n = len(order)
+    dist = [[math.inf] * n for _ in range(3)]
+    frontier = []
+    for k, (_, z) in enumerate(order):
+        if z in accepting:
+            for g in range(3):
+                dist[g][k] = 0
+                frontier.append((k, g))
     while frontier:
         nxt = []
-        for state in frontier:
-            d = dist[state] + 1
-            for pred in reverse.get(state, ()):
-                if pred not in dist:
-                    dist[pred] = d
-                    nxt.append(pred)
+        for k, g in frontier:
+            d = dist[g][k] + 1
+            if g < 2:                                      # wait: gap g + 1 → g, and 0 → 0
+                for j in wait_pred[k]:
+                    for g0 in ((0, 1) if g == 0 else (2,)):
+                        if dist[g0][j] > d:
+                            dist[g0][j] = d
+                            nxt.append((j, g0))
+            else:                                          # GRASP / PLACE: gap 0 → 2
+                for j in act_pred[k]:
+                    if dist[0][j] > d:
+                        dist[0][j] = d
+                        nxt.append((j, 0))
         frontier = nxt
 
-    index = {o: i for i, o in enumerate(scene.object_names)}
-    slots = tuple((index[o], {lab for lab, _ in mentioned[o]}) for o in objs)
-    label_map = scene.label_map
-    rel = {o: i for i, o in enumerate(objs)}
+    table = {key: (dist[0][k], dist[1][k], dist[2][k]) for k, key in enumerate(order)}
     cache: dict = {}
 
     def h(p):
         v, z = p
         arr = v.arrangement
-        pats = cache.get(arr)
-        if pats is None:
-            pats = cache[arr] = tuple(lab if lab in labs else None
-                                      for lab, labs in ((label_map.get(arr[i]), labs) for i, labs in slots))
-        held = rel.get(v.held, -1)
-        return dist.get((z, pats, held, _gap(v, v.ee in arr)), math.inf)
+        P = cache.get((arr, v.held))
+        if P is None:
+            P = cache[arr, v.held] = image(arr, v.held)
+        row = table.get((P, z))
+        if row is None:                                    # beyond an absorbing state, or dead
+            return 0 if z in accepting else math.inf
+        return row[_gap(v, v.ee in arr)]
 
     return h
 
 
-def explicit_product(product: Product, R=None, max_nodes: int | None = None):
+def _patterns(options, holders, capacity) -> int:
+    """How many patterns (:func:`relaxed_distances`) have at most one object in the gripper
+    and no label holding more tracked objects than it has locations (a dynamic program)."""
+    tight = sorted(lab for lab, hs in holders.items() if len(hs) > capacity[lab])
+    column = {lab: j for j, lab in enumerate(tight)}
+    counts = {(False, (0,) * len(tight)): 1}
+    for opts in options:
+        new: dict = {}
+        for (held, used), n in counts.items():
+            nexts = [(held, used)]                                 # elsewhere
+            if not held:
+                nexts.append((True, used))                         # in the gripper
+            for lab in opts:
+                j = column.get(lab)
+                if j is None:
+                    nexts.append((held, used))
+                elif used[j] < capacity[lab]:
+                    nexts.append((held, used[:j] + (used[j] + 1,) + used[j + 1:]))
+            for key in nexts:
+                new[key] = new.get(key, 0) + n
+        counts = new
+    return sum(counts.values())
+
+
+def explicit_product(product: Product, R=None, max_nodes: int | None = None, deadline: float | None = None):
     """The whole reachable product P as a networkx ``DiGraph`` (the paper's method).
 
     Built breadth first from p0 along the edges of an already built abstraction graph
     ``R`` (:func:`labkit.planning.abstraction.abstraction`), without sink pruning; edges
-    carry ``cost``. Raises :class:`ProductTooLarge` past ``max_nodes`` product nodes.
+    carry ``cost``. Raises :class:`ProductTooLarge` past ``max_nodes`` product nodes (or
+    R nodes), or once :func:`time.perf_counter` passes ``deadline``.
     """
+    import time
+
     import networkx as nx
 
     if R is None:
@@ -307,7 +435,10 @@ def explicit_product(product: Product, R=None, max_nodes: int | None = None):
                     nxt.append(q)
                 P.add_edge((v, z), q, cost=product.edge_cost(v, w))
             if max_nodes is not None and P.number_of_nodes() > max_nodes:
-                raise ProductTooLarge(f"explicit product exceeds the budget of {max_nodes} nodes")
+                raise ProductTooLarge(f"explicit product exceeds the budget of {max_nodes} nodes",
+                                      nodes=P.number_of_nodes())
+            if deadline is not None and time.perf_counter() > deadline:
+                raise ProductTooLarge("explicit product: past the deadline", "time", P.number_of_nodes())
         frontier = nxt
     return P
 

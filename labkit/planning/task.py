@@ -3,9 +3,13 @@
 The one place where "the DFA of a task in a scene" is built. A :class:`Task` travels
 with the plan searched for it (:attr:`labkit.planning.Plan.task`), so whoever executes
 or judges the plan reads the same automaton the planner searched, never a rebuilt one.
-The DFA is built over the scene's *physically possible* alphabet: an object is in one
-place, so at most one proposition of each object holds in any letter
-(:meth:`~labkit.planning.scene.Scene.exclusive_groups`).
+The DFA is built over the scene's *physically possible* alphabet, the two rules of a
+tabletop: an object is in one place, so at most one proposition of each object holds in
+any letter (:meth:`~labkit.planning.scene.Scene.exclusive_groups`); and a label with k
+locations holds at most k objects, so at most k propositions ``*@label`` hold
+(:func:`capacity_groups`). Letters that break either rule are pruned from the automaton
+before any search: a task that needs one (two objects at a one-location label at once)
+gets an automaton whose accepting states are unreachable, and "no plan" comes at once.
 
 >>> from labkit.planning import load_scene
 >>> task = task_of(load_scene(), "task1")
@@ -13,6 +17,8 @@ place, so at most one proposition of each object holds in any letter
 ('task1', 'F(meat@heat & salad@pers & X F meat@pers)', (3, 5))
 >>> task.accepts([set(), {"meat@heat", "salad@pers"}, {"meat@pers"}])
 True
+>>> task_of(load_scene(), "E(meat@heat & salad@heat)").dfa.n_states   # heat has one location
+1
 """
 from __future__ import annotations
 
@@ -24,11 +30,13 @@ from labkit.ltl import to_dfa
 @dataclass(frozen=True, eq=False)
 class Task:
     """``name`` (the scene's task name, or the formula text as given), the parsed
-    co-safe ``formula`` and its minimal ``dfa`` over the scene's physical alphabet."""
+    co-safe ``formula``, its minimal ``dfa`` over the scene's physical alphabet, and
+    ``named``: is ``name`` a task name of the scene (not a formula text)?"""
 
     name: str
     formula: object
     dfa: object
+    named: bool = False
 
     @property
     def aps(self) -> frozenset:
@@ -43,6 +51,20 @@ class Task:
         """``name``, ``formula`` (text) and the DFA's size."""
         return {"name": self.name, "formula": str(self.formula),
                 "dfa": {"states": self.dfa.n_states, "edges": self.dfa.n_edges}}
+
+
+def capacity_groups(scene) -> tuple:
+    """Per label of Γ (sorted), its propositions ``obj@label`` over every object and its
+    number of locations k: at most k of them hold in any physical letter.
+
+    >>> from labkit.planning import load_scene
+    >>> [(sorted(g)[:2], k) for g, k in capacity_groups(load_scene()) if k > 1]
+    [(['book@pers', 'meat@pers'], 2)]
+    """
+    counts: dict = {}
+    for label in scene.label_map.values():
+        counts[label] = counts.get(label, 0) + 1
+    return tuple((frozenset(f"{o}@{label}" for o in scene.object_names), counts[label]) for label in scene.labels)
 
 
 def task_of(scene, task) -> Task:
@@ -60,4 +82,5 @@ def task_of(scene, task) -> Task:
     if isinstance(task, Task):
         return task
     formula = scene.resolve_task(task)
-    return Task(task, formula, to_dfa(formula, exclusive=scene.exclusive_groups()))
+    dfa = to_dfa(formula, exclusive=scene.exclusive_groups(), capacity=capacity_groups(scene))
+    return Task(task, formula, dfa, task in scene.tasks)

@@ -111,15 +111,26 @@ def test_heuristics_are_admissible_on_every_reached_node():
 
 
 def test_unsatisfiable_gives_no_plan_with_reason():
-    scene = make_scene(2, 3, labels=["a", "b", "c"])
-    for method in ("onthefly", "explicit"):
-        r = plan_task(scene, "E(o0@a & o1@a)", method=method)   # one location labelled a
-        assert not r.found and r.plan is None and r.cost is None
+    full = make_scene(2, 2)                                     # no free location: no swap
+    for method, h in METHODS:
+        r = plan_task(full, "E(o0@l1 & o1@l0)", method=method, heuristic=h)
+        assert not r.found and r.plan is None and r.cost is None and r.budget is None
         assert "no accepting DFA state" in r.reason and "searched all" in r.reason
         assert r.product_nodes > 0 and r.reachable_dfa_states
         assert r.to_json()["plan"] == [] and "no plan" in r.describe()
     r = plan_task(load_scene(), "E(meat@heat & meat@pers)")      # an object in two places
-    assert not r.found and r.expanded == 0 and "no accepting" in r.reason
+    assert not r.found and r.expanded == 0 and "unsatisfiable" in r.reason
+
+
+@pytest.mark.parametrize("method", ["onthefly", "explicit"])
+def test_more_objects_than_a_label_holds_is_refused_before_any_search(method):
+    """Capacity: a label with k locations holds k objects, so the DFA has no such letter."""
+    scene = make_scene(3, 5, labels=["a", "b", "b", "c", "d"])   # a: 1 location, b: 2
+    for text in ["E(o0@a & o1@a)", "E(o0@b & o1@b & o2@b)", "E(o0@c & X E(o1@a & o2@a))"]:
+        r = plan_task(scene, text, method=method)
+        assert not r.found and r.expanded == 0 and r.product_nodes == 1, text
+        assert "more objects at a label than it has locations" in r.reason, r.reason
+    assert plan_task(scene, "E(o0@b & o1@b)", method=method).found    # two fit at b
 
 
 def test_node_budget_stops_the_search():
@@ -172,15 +183,35 @@ def test_heuristics_admissible_on_random_scenes_and_tasks(case, cost):
     assert all(strong(p) >= weak(p) for p in P)               # the relaxation dominates d(z)
 
 
-def test_relaxation_too_large_falls_back_to_dfa_distance():
+def test_relaxation_too_large_falls_back_to_dfa_distance_and_says_so():
     from labkit.planning.product import relaxed_distances
 
     scene = make_scene(8, 9)
     task = " & ".join(f"E o{i}@l{i + 1}" for i in range(8))       # 256 DFA states
     dfa = task_of(scene, task).dfa
     product = Product(scene, dfa)
-    assert relaxed_distances(product) is None
+    assert "could reach" in relaxed_distances(product)
+    h = product.heuristic("dfa")
+    assert h.name == "distance" and "with occupancy" in h.fallback and "without occupancy" in h.fallback
     p0 = product.initial()
-    assert product.heuristic("dfa")(p0) == product.heuristic("distance")(p0) == 1   # one letter can do it
+    assert h(p0) == product.heuristic("distance")(p0) == 1   # one letter can do it
     small = Product(make_scene(2, 3), task_of(make_scene(2, 3), "E o0@l2").dfa)
-    assert relaxed_distances(small, max_states=10) is None and relaxed_distances(small) is not None
+    assert isinstance(relaxed_distances(small, max_states=5), str) and callable(relaxed_distances(small))
+
+
+@pytest.mark.parametrize("limit, used", [(10**6, "relaxed-capacity"), (60, "relaxed"), (5, "distance")])
+def test_the_heuristic_actually_used_is_named(monkeypatch, limit, used):
+    """`--json` and the text name the heuristic the search ran with, and the fallback."""
+    import labkit.planning.product as product
+
+    monkeypatch.setattr(product, "RELAXED_LIMIT", limit)
+    scene = make_scene(3, 5)
+    r = plan_task(scene, "E(o0@l1 & o1@l0 & o2@l3)")              # a swap: occupancy matters
+    j = r.to_json()
+    assert r.found and r.cost == 23 and j["heuristic"] == "dfa" and j["heuristic_used"] == used
+    assert product.HEURISTIC_NAMES[used] in r.describe()
+    if used == "relaxed-capacity":
+        assert j["heuristic_fallback"] is None and "fallback" not in r.describe()
+    else:
+        assert "could reach" in j["heuristic_fallback"] and "fallback: the relaxed product" in r.describe()
+    assert plan_task(scene, "E o0@l1", heuristic="none").to_json()["heuristic_used"] == "none"
