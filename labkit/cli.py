@@ -19,12 +19,13 @@ def _print_json(obj) -> None:
 def _cmd_dfa(args) -> int:
     from labkit.ltl import parse, to_dfa, to_hoa
 
-    exclusive = None
+    exclusive = capacity = None
     if args.scene:
-        from labkit.planning import load_scene
+        from labkit.planning import capacity_groups, load_scene
 
-        exclusive = load_scene(args.scene).exclusive_groups()
-    dfa = to_dfa(parse(args.formula), exclusive=exclusive)
+        scene = load_scene(args.scene)
+        exclusive, capacity = scene.exclusive_groups(), capacity_groups(scene)
+    dfa = to_dfa(parse(args.formula), exclusive=exclusive, capacity=capacity)
     if args.hoa:
         print(to_hoa(dfa), end="")
     elif args.json:
@@ -36,10 +37,14 @@ def _cmd_dfa(args) -> int:
 
 # --------------------------------------------------------------------------- stage 3-4
 def _cmd_plan(args) -> int:
+    from labkit.errors import LabkitError
     from labkit.planning import load_scene, plan_task
 
     scene = load_scene(args.scene)
-    result = plan_task(scene, args.task, method=args.method, cost=args.cost, heuristic=args.heuristic)
+    result = plan_task(scene, args.task, method=args.method, cost=args.cost, heuristic=args.heuristic,
+                       max_nodes=args.max_nodes, timeout=args.timeout)
+    if result.budget:
+        raise LabkitError(f"{result.reason} (see --max-nodes, --timeout)")
     if args.json:
         _print_json(result.to_json())
     else:
@@ -53,7 +58,7 @@ def _cmd_run(args) -> int:
     from labkit.sim.files import gif_frame_every
 
     run = run_task(args.scene, args.task, displace=args.displace, frame_every=gif_frame_every() if args.gif else 0,
-                   progress=not args.json and None)
+                   progress=not args.json and None, max_nodes=args.max_nodes, timeout=args.timeout)
     write_run(run, Path(args.out), gif=args.gif)
     report = run.report
     if args.json:
@@ -100,7 +105,7 @@ def _cmd_demo(args) -> int:
     out = Path(args.out)
     _cmd_render(argparse.Namespace(out=out / "figures", names=None, json=False))
     code = _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True,
-                                       displace=None, json=False))
+                                       displace=None, json=False, max_nodes=MAX_NODES, timeout=TIMEOUT))
     print(f"demo: course figures in {out / 'figures'}/, Task 2 animation {out / 'task2' / 'run.gif'}, "
           f"plots {out / 'task2' / 'ee_path.png'} and {out / 'task2' / 'clearance.png'}")
     return code
@@ -150,10 +155,33 @@ def _cmd_course(args) -> int:
     return 0
 
 
+MAX_NODES, TIMEOUT = 1_000_000, 60.0
+"""Default search budgets of ``labkit plan`` and ``labkit run``: product nodes (≈ 0.4 GB on
+the fly, refused before building by the explicit method when its bound is larger), seconds."""
+
+
+def _positive(kind):
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            value = None
+        if value is None or not value > 0:
+            raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        return value
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand (choices come from the library's constants)."""
     from labkit.planning.plan import HEURISTICS, METHODS
     from labkit.planning.product import COSTS
+
+    def budget_options(s):
+        s.add_argument("--max-nodes", type=_positive(int), default=MAX_NODES,
+                       help=f"product node budget of the search (default {MAX_NODES})")
+        s.add_argument("--timeout", type=_positive(float), default=TIMEOUT,
+                       help=f"time budget of the search in s (default {TIMEOUT:g})")
 
     p = argparse.ArgumentParser(prog="labkit", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -174,6 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--cost", choices=COSTS, default=COSTS[0], help="number of actions, or end-effector travel (m)")
     s.add_argument("--heuristic", choices=HEURISTICS, default=HEURISTICS[0],
                    help="A* heuristic for --method onthefly: relaxed-DFA distance, DFA distance, none (Dijkstra)")
+    budget_options(s)
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_plan)
 
@@ -183,6 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True)
     s.add_argument("--gif", action="store_true", help="also write an animated GIF and plots")
     s.add_argument("--displace", help="OBJECT:DX,DY@STEP, move an object mid-run (m, control step)")
+    budget_options(s)
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_run)
 
@@ -238,6 +268,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("labkit: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        print("labkit: error: out of memory", file=sys.stderr)
+        return 2
     except BrokenPipeError:  # e.g. `labkit dfa ... | head`: the reader left, nothing to report
         import os
 

@@ -10,6 +10,14 @@ expands fewer nodes than Dijkstra.
 ``planning.scale``: sorting problems with 2…6 objects and 4…12 locations; the
 6-object, 12-location one must be solved on the fly in ≤ 10 s, where the explicit
 product exceeds its node budget.
+
+``planning.hard``: the instances where the labels' capacity binds
+(:data:`labkit.planning.experiments.HARD`: swaps, a reversal, a cycle with one usable
+buffer, each object in turn at one location, two objects at a one-location label),
+planned with the default A*, beside the same A* without capacity reasoning (the DFA over
+the exclusive alphabet only, the relaxation without occupancy or capacities) in the same
+run. Targets: each solved or refused in ≤ 1 s; in the swap and reversal rows at most 10
+nodes expanded per action of the plan.
 """
 from __future__ import annotations
 
@@ -74,4 +82,33 @@ def bench_scale(quick: bool) -> list:
     return rows
 
 
-BENCHMARKS = {"planning.table1": bench_table1, "planning.scale": bench_scale}
+def bench_hard(quick: bool) -> list:
+    """Hard-instance rows: time, nodes and heuristic of A*, beside A* without capacity reasoning."""
+    from labkit.planning.experiments import hard_study
+
+    nodes, seconds = (20_000, 2.0) if quick else (200_000, 15.0)
+    rows = []
+    for e in hard_study(reps=1 if quick else 5, max_nodes=nodes, timeout=seconds):
+        tag, b = f"planning.hard.{e['name']}", e["before"]
+        outcome = f"{e['length']} actions" if e["found"] else "refused: no plan"
+        before = (f"{b['length']} actions, {b['expanded']} expanded in {b['seconds'] * 1e3:.0f} ms" if b["found"]
+                  else f"stopped at the {nodes}-node budget after {b['expanded']} expanded, {b['seconds']:.1f} s"
+                  if b["stopped"] == "nodes" else f"stopped at the {seconds:g} s budget" if b["stopped"]
+                  else f"no plan after {b['expanded']} expanded")
+        solved = e["found"] or e["expanded"] == 0
+        how = (f"{e['expanded']} expanded / {e['generated']} generated, heuristic {e['heuristic']}" if e["expanded"]
+               else "before any search")
+        rows.append(row(tag, e["seconds"], 1 if quick else 5, "ms", target="<= 1 s", ok=solved and e["seconds"] <= 1.0,
+                        note=f"{e['what']}: {outcome}, {how}; without capacity reasoning ({b['heuristic']}): {before}"))
+        if e["name"].startswith(("swaps", "reversal")):
+            per = e["expanded"] / e["length"] if e["found"] else float("inf")
+            rows.append({"name": f"{tag}.expanded_per_action", "median": per, "unit": "nodes", "reps": 1,
+                         "target": "<= 10", "ok": per <= 10,
+                         "note": f"{e['expanded']} expanded for {e['length']} actions"})
+        rows.append(ratio_row(f"{tag}.expanded_without_vs_with", b["expanded"], max(e["expanded"], 1), 1,
+                              note="nodes expanded without / with capacity reasoning (same run)"
+                                   + ("" if b["found"] else "; without: stopped at its budget, so at least this")))
+    return rows
+
+
+BENCHMARKS = {"planning.table1": bench_table1, "planning.scale": bench_scale, "planning.hard": bench_hard}

@@ -14,6 +14,12 @@ that chain of prefix operators when it is made only of them (``GF``, ``XE``) or 
 lowercase letter or ``_`` follows (``GFa`` is ``G F a``, ``Emeat@heat`` is
 ``E meat@heat``); a proposition with such a name must be quoted (``"Fa"``).
 
+Every object name a scene file accepts (letters, digits, ``_`` and ``-``, not starting
+with a digit or ``-``) can be written in a formula: bare, ``cup-1@heat`` (a ``-`` may
+occur inside the object of ``object@label``, where it cannot be read as ``->``), or
+quoted when it starts like a run of prefix operators, ``"Fork@heat"``. ``str(f)``
+quotes exactly the names that need it.
+
 >>> f = parse("E(meat@heat & salad@pers & X E meat@pers)")
 >>> print(f)
 F(meat@heat & salad@pers & X F meat@pers)
@@ -346,7 +352,7 @@ _LEVEL = {Implies: 1, Equiv: 1, Xor: 2, Or: 3, And: 4, Until: 5, Release: 5,
           WeakUntil: 5, StrongRelease: 5}
 _RIGHT_ASSOC = {Implies, Equiv, Until, Release, WeakUntil, StrongRelease}
 _KEYWORDS = {"true", "false", "xor", "U", "R", "W", "M"}
-_BARE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(@[A-Za-z0-9_]+)?\Z")
+_BARE = re.compile(r"[A-Za-z_](?:[A-Za-z0-9_]*|[A-Za-z0-9_\-]*@[A-Za-z0-9_]+)\Z")
 _SPOT_BARE = re.compile(r"[a-zA-Z_][a-zA-Z0-9_]*\Z")
 _PREFIX_RUN = re.compile(r"[FGXE]+\Z")
 _PREFIXED = re.compile(r"([FGXE]+)([a-z_].*)\Z", re.S)   # GFa is G F a, as in Spot
@@ -464,6 +470,7 @@ _SYMBOLS = [  # longest first
     ("◇", "F"), ("□", "G"), ("○", "X"), ("⊤", "true"), ("⊥", "false"),
 ]
 _WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_OBJECT = re.compile(r"[A-Za-z_][A-Za-z0-9_\-]*(?=@)")     # cup-1 in cup-1@heat
 _LABEL = re.compile(r"[A-Za-z0-9_]+")
 _WORD_OPS = {"true": "true", "false": "false", "xor": "xor", "U": "U", "R": "R", "W": "W",
              "M": "M", "1": "true", "0": "false"}
@@ -501,6 +508,8 @@ def _tokens(text: str):
                 i += 1
             elif (m := _WORD.match(text, i)) is not None:
                 word, end = m.group(), m.end()
+                if (obj := _OBJECT.match(text, i)) is not None:
+                    end = obj.end()
                 if end < n and text[end] == "@":
                     lab = _LABEL.match(text, end + 1)
                     if lab is None:

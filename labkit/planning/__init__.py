@@ -15,13 +15,13 @@ from labkit.planning.product import COSTS, Product, explicit_product, explicit_s
 from labkit.planning.scene import (INTER, Location, Scene, SceneObject, load_scene, make_scene,
                                    parse_scene)
 from labkit.planning.search import SearchResult, best_first
-from labkit.planning.task import Task, task_of
+from labkit.planning.task import Task, capacity_groups, task_of
 from labkit.planning.validate import is_physical, replay
 
 __all__ = [
     "ACTIONS", "COSTS", "GRASP", "HEURISTICS", "HOLD", "INTER", "METHODS", "MOVE", "PLACE", "Abstraction",
     "Location", "Node", "Plan", "PlanResult", "Product", "Scene", "SceneObject", "SearchResult", "Step",
-    "Task", "abstraction", "best_first", "explicit_product", "explicit_search", "initial_node",
+    "Task", "abstraction", "best_first", "capacity_groups", "explicit_product", "explicit_search", "initial_node",
     "is_physical", "is_valid", "labeling", "letter", "letter_function", "load_scene", "location_graph",
     "make_scene", "motion_graph", "narrate", "parse_scene", "plan_task", "replay", "successors", "task_of",
 ]

@@ -395,7 +395,7 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
             reason = f"refused before building: {refused}, over {what}"
         else:
             reason = (f"search stopped at {what}: {n_prod} product nodes generated, {expanded} expanded "
-                      f"in {seconds:.1f} s" + ("" if bound is None else f"; every plan costs at least {bound:g}"))
+                      f"in {seconds:.3g} s" + ("" if bound is None else f"; every plan costs at least {bound:g}"))
         return PlanResult(False, None, reason, abstraction_nodes=n_abs, product_nodes=n_prod,
                           expanded=expanded, seconds=seconds, budget=kind, bound=bound, **common)
 

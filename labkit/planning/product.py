@@ -209,7 +209,8 @@ RELAXED_LIMIT = 150_000
 the relaxation (|Q| times the patterns within capacity; the pairs explored are fewer)."""
 
 
-def relaxed_distances(product: Product, max_states: int | None = None, occupancy: bool = True):
+def relaxed_distances(product: Product, max_states: int | None = None, occupancy: bool = True,
+                      capacity: bool = True):
     """The ``"dfa"`` heuristic: edges to acceptance in a relaxation of P, as ``p -> int``.
 
     The relaxed state keeps what the DFA can see, what the labels can hold, and what
@@ -240,6 +241,10 @@ def relaxed_distances(product: Product, max_states: int | None = None, occupancy
     accepting states over the relaxed states reachable from p0's image — is a lower bound
     on the remaining cost. It never falls below d(z): each move reads one letter.
 
+    ``capacity=False`` (and ``occupancy=False``) drops the capacities from the moves: the
+    relaxation as it was before capacity reasoning, kept to measure the difference
+    (:func:`labkit.planning.experiments.hard_study`).
+
     Returns a string (why) instead when the relaxation could have more than
     ``max_states`` (default :data:`RELAXED_LIMIT`) (z, pattern) pairs — |Q| times the
     patterns within capacity; :meth:`Product.heuristic` then tries the relaxation without
@@ -265,7 +270,7 @@ def relaxed_distances(product: Product, max_states: int | None = None, occupancy
     index = {name: i for i, name in enumerate(dfa.ap)}
     bits = [(0, 0) + tuple(1 << index[f"{o}@{lab}"] if f"{o}@{lab}" in index else 0 for lab in opts)
             for o, opts in zip(objs, options)]
-    capacity = Counter(labels.values())
+    capacity = Counter(labels.values()) if capacity else Counter({lab: len(objs) for lab in labels.values()})
     holders: dict = {}                                     # label -> [(object, digit)]
     for i, opts in enumerate(options):
         for j, lab in enumerate(opts):

@@ -7,13 +7,14 @@ plans, Table 1 and the scale study. Every function returns a matplotlib Figure.
 from __future__ import annotations
 
 import math
+import textwrap
 
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle, FancyArrowPatch, Rectangle
 
 from labkit import fast_mode
 from labkit.planning.abstraction import MOTION_EDGES, abstraction, location_graph
-from labkit.planning.experiments import abstraction_size, scale_study, table1
+from labkit.planning.experiments import abstraction_size, hard_study, scale_study, table1
 from labkit.planning.plan import plan_task
 from labkit.planning.product import Product, explicit_product
 from labkit.planning.scene import load_scene, make_scene
@@ -228,13 +229,19 @@ def table1_figure(rows=None):
     return fig
 
 
-def scale_figure(study=None):
-    """Scale study: sorting n objects among k locations; time and nodes for every search."""
+def scale_figure(study=None, hard=None):
+    """Scale study: sorting n objects among k locations, time and nodes for every search;
+    and the hard instances where the labels' capacity binds, A* with and without capacity
+    reasoning (:func:`labkit.planning.experiments.hard_study`)."""
     points = [(2, 4), (3, 6), (4, 8), (6, 12)] if fast_mode() else \
         [(2, 4), (2, 8), (3, 6), (3, 12), (4, 8), (4, 12), (5, 10), (6, 8), (6, 12)]
     budget = 60_000 if fast_mode() else 200_000
     study = sorted(study or scale_study(points, budget=budget), key=lambda e: e["R_nodes"]["total"])
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
+    nodes, seconds = (10_000, 1.0) if fast_mode() else (30_000, 3.0)
+    hard = hard or hard_study(reps=1, max_nodes=nodes, timeout=seconds)
+    fig = plt.figure(figsize=(11, 8.6))
+    grid = fig.add_gridspec(2, 2, height_ratios=[1, 1.05])
+    ax1, ax2, ax3 = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1]), fig.add_subplot(grid[1, :])
     style = {"explicit": ("s-", "explicit (networkx, paper)"), "dijkstra": ("^-", "on the fly, Dijkstra"),
              "astar_dfa": ("o-", "on the fly, A* relaxed DFA")}
     xs = [e["R_nodes"]["total"] for e in study]
@@ -251,8 +258,8 @@ def scale_figure(study=None):
     big = max(study, key=lambda e: e["R_nodes"]["total"])
     ax2.set_ylim(top=ax2.get_ylim()[1] * 30)
     ax2.text(0.02, 0.97, f"red x: explicit / Dijkstra stopped at the {budget}-node budget\n"
-                         f"{big['objects']} objects, {big['locations']} locations: |V_R| = {big['R_nodes']['total']:,} "
-                         f"— explicit product too large to build;\non the fly A*: "
+                         f"{big['objects']} objects, {big['locations']} locations: |V_R| = {big['R_nodes']['total']:,}:\n"
+                         f"explicit product too large to build; on the fly A*\n"
                          f"{big['astar_dfa']['median'] * 1e3:.0f} ms, {big['astar_dfa']['expanded']} expanded",
              transform=ax2.transAxes, va="top", fontsize=7,
              bbox=dict(fc="white", ec="0.7", alpha=0.9))
@@ -260,11 +267,36 @@ def scale_figure(study=None):
     ax2.set_xlabel("|V_R| (closed form)")
     ax1.set_ylabel("planning time (s)")
     ax2.set_ylabel("product nodes generated")
-    ax1.set_ylim(top=ax1.get_ylim()[1] * 20)  # headroom for the legend above the bars
-    ax1.legend(fontsize=7, ncol=3, loc="upper center")
+    ax1.set_ylim(top=ax1.get_ylim()[1] * 20)  # headroom for the legend above the lines
+    ax1.legend(fontsize=7, loc="upper left")
     ax1.set_title("sorting task, labels objects/locations", fontsize=9)
+    _hard_axes(ax3, hard, nodes)
     fig.tight_layout()
     return fig
+
+
+def _hard_axes(ax, hard, budget):
+    """Nodes expanded per hard instance, with and without capacity reasoning (log scale)."""
+    ys = range(len(hard))[::-1]
+    for y, e in zip(ys, hard):
+        b = e["before"]
+        ax.barh(y + 0.2, max(e["expanded"], 1), 0.38, color="tab:blue",
+                label="A* with capacity reasoning" if y == ys[0] else None)
+        ax.barh(y - 0.2, b["expanded"], 0.38, color="0.6", hatch="" if b["found"] else "//",
+                label="without (hatched: stopped at the budget)" if y == ys[0] else None)
+        told = (f"{e['length']} actions, {e['expanded']} exp., {e['seconds'] * 1e3:.0f} ms" if e["found"]
+                else f"refused at once, {e['seconds'] * 1e3:.1f} ms" if e["expanded"] == 0 else "no plan")
+        ax.text(max(e["expanded"], 1) * 1.3, y + 0.2, told, va="center", fontsize=6.5)
+        was = f"{b['seconds']:.1f} s" + ("" if b["found"] else f", stopped at the {budget}-node budget")
+        ax.text(b["expanded"] * 1.3, y - 0.2, was, va="center", fontsize=6.5, color="0.3")
+    ax.set_yticks(list(ys))
+    ax.set_yticklabels([textwrap.fill(e["what"], 34) for e in hard], fontsize=7)
+    ax.set_xscale("log")
+    ax.set_xlim(0.8, budget * 60)
+    ax.set_ylim(-0.6, len(hard) + 0.6)
+    ax.set_xlabel("product nodes expanded")
+    ax.legend(fontsize=7, loc="upper right", ncol=2)
+    ax.set_title("hard instances: a label's capacity binds", fontsize=9)
 
 
 FIGURES = {

@@ -123,11 +123,12 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
 
 
 def run_task(scene=None, task: str = "task2", *, params: Params = Params(), displace=None, frame_every: int = 0,
-             frame_size=(320, 240), progress=None) -> Run:
+             frame_size=(320, 240), progress=None, max_nodes: int | None = None, timeout: float | None = None) -> Run:
     """Plan ``task`` in ``scene`` (:func:`~labkit.planning.plan_task`), then :func:`execute_plan`.
 
     ``task`` is a task name of the scene, a co-safe formula over ``obj@label``, or a
-    :class:`~labkit.planning.Task`. The other arguments are :func:`execute_plan`'s.
+    :class:`~labkit.planning.Task`; ``max_nodes`` and ``timeout`` are the planner's budgets.
+    The other arguments are :func:`execute_plan`'s.
 
     >>> run = run_task(task="E pen@pen")  # already true: the plan is v0 alone
     >>> run.report["success"], run.report["steps"], run.report["trace_accepted"]
@@ -142,7 +143,7 @@ def run_task(scene=None, task: str = "task2", *, params: Params = Params(), disp
     scene = load_scene(scene)
     if isinstance(displace, str):
         displace = parse_displace(displace, scene)
-    result = plan_task(scene, task)
+    result = plan_task(scene, task, max_nodes=max_nodes, timeout=timeout)
     if not result.found:
         raise LabkitError(f"task {result.task.name!r} has no plan in scene {scene.name!r}: {result.reason}")
     run = execute_plan(scene, result.plan, params=params, displace=displace, frame_every=frame_every,
