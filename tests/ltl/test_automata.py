@@ -266,3 +266,86 @@ def test_wide_guards_are_read_off_the_diagram():
             assert holds(guard, [a]) == (dfa.step(src, a) == dst)
     wide = to_dfa("F(" + " & ".join(f"a{i}" for i in range(20)) + ")")
     assert str(wide.edges[(0, 0)]).count("|") == 19       # !a0 | ... | !a19, not 20 cubes
+
+
+# --------------------------------------------------------------------------- capacity
+def possible(letter, exclusive, capacity) -> bool:
+    return (all(len(letter & set(g)) <= 1 for g in exclusive)
+            and all(len(letter & set(g)) <= k for g, k in capacity))
+
+
+@st.composite
+def capacity_cases(draw):
+    """A random co-safe formula over a-e, capacity groups (some k >= 2) and an exclusive group."""
+    rng = random.Random(draw(st.integers(0, 10**6)))
+    aps = ["a", "b", "c", "d", "e"]
+    formula = random_formula(rng, aps, size=rng.randint(2, 7), cosafe=True)
+    capacity = []
+    for _ in range(rng.randint(1, 2)):
+        group = rng.sample(aps, rng.randint(2, 4))
+        capacity.append((group, rng.randint(0, len(group) - 1)))
+    exclusive = [rng.sample(aps, 2)] if rng.random() < 0.5 else []
+    return formula, exclusive, capacity
+
+
+@settings(max_examples=80, deadline=None)
+@given(capacity_cases())
+def test_capacity_prunes_exactly_the_impossible_letters_and_stays_minimal(case):
+    """Over the letters both constraints allow: the language is the formula's (words up to 3
+    letters), every state is reachable, no two states are equivalent (Moore refinement on
+    the possible letters, written here), and the successors are those of possible letters."""
+    formula, exclusive, capacity = case
+    dfa = to_dfa(formula, exclusive=exclusive, capacity=capacity)
+    letters = [a for a in all_letters(formula.aps) if possible(a, exclusive, capacity)]
+    for n in range(4):
+        for word in itertools.product(letters, repeat=n):
+            assert dfa.accepts(word) == holds(formula, list(word)), (formula, word)
+    succ = {s: tuple(sorted({dfa.step(s, a) for a in letters})) for s in range(dfa.n_states)}
+    assert all(succ[s] == dfa.successors[s] for s in range(dfa.n_states))
+    reach, stack = {dfa.initial}, [dfa.initial]
+    while stack:
+        for t in succ[stack.pop()]:
+            if t not in reach:
+                reach.add(t)
+                stack.append(t)
+    block = {s: int(s in dfa.accepting) for s in range(dfa.n_states)}
+    while True:
+        sig = {s: (block[s],) + tuple(block[dfa.step(s, a)] for a in letters) for s in block}
+        ids: dict = {}
+        new = {s: ids.setdefault(sig[s], len(ids)) for s in block}
+        if len(ids) == len(set(block.values())):
+            break
+        block = new
+    assert len(reach) == dfa.n_states == len(set(block.values()))
+    for (src, dst), guard in dfa.edges.items():          # guards agree on every possible letter
+        assert all(holds(guard, [a]) == (dfa.step(src, a) == dst) for a in letters)
+
+
+def test_capacity_examples_and_errors():
+    two = to_dfa("F(a@t & b@t & c@t)", capacity=[(["a@t", "b@t", "c@t"], 2)])
+    assert two.n_states == 1 and two.is_sink(0)                  # three objects never fit
+    one = to_dfa("F(a@t & b@t) | F c", capacity=[(["a@t", "b@t", "c"], 1)])
+    assert one.exclusive == (frozenset({"a@t", "b@t", "c"}),) and one.capacity == ()
+    loose = to_dfa("F(a@t & b@t)", capacity=[(["a@t", "b@t", "x@t"], 2)])   # does not bind
+    assert loose.capacity == () and loose.n_states == 2
+    d = to_dfa("F(a & X F(b & c))", capacity=[(["a", "b", "c", "d"], 2)])   # never all three at once
+    assert d.capacity == ((frozenset("abc"), 2),) and d.n_states == to_dfa("F(a & X F(b & c))").n_states
+    e = to_dfa("F(a & b & c) | F(d & X a)", capacity=[(["a", "b", "c"], 2)])
+    assert e.capacity == ((frozenset("abc"), 2),) and "at most 2 of: a, b, c" in e.describe()
+    assert e.to_json()["capacity"] == [{"names": ["a", "b", "c"], "at_most": 2}]
+    with pytest.raises(AutomatonError, match="at most 2 of them"):
+        e.step(0, {"a", "b", "c"})
+    for bad in ([("ab", 1)], [(["a"], -1)], [(["a"], 1.5)], [("a",)]):
+        with pytest.raises(AutomatonError, match="capacity"):
+            to_dfa("F a", capacity=bad)
+
+
+def test_from_edges_with_capacity_needs_no_edge_for_impossible_letters():
+    # {a, b, c} cannot happen: the guards a and b may both hold there, and no edge covers !a&!b
+    edges = [(0, "a & !b", 1), (0, "b & !a", 2), (0, "a & b & !c", 1), (0, "!a & !b", 0),
+             (1, "true", 1), (2, "true", 2)]
+    d = from_edges(["a", "b", "c"], 3, 0, [1], edges, capacity=[(["a", "b", "c"], 2)])
+    assert d.capacity == ((frozenset("abc"), 2),)
+    assert d.step(0, {"a", "b"}) == 1 and d.step(0, {"b", "c"}) == 2
+    with pytest.raises(AutomatonError, match="no edge for letter"):
+        from_edges(["a", "b", "c"], 3, 0, [1], edges)

@@ -60,3 +60,13 @@ def test_reads_spots_incomplete_output_and_adds_the_sink():
 def test_malformed_input_names_line_and_problem(text, message):
     with pytest.raises(AutomatonError, match=message):
         from_hoa(text)
+
+
+def test_round_trip_keeps_the_capacity():
+    dfa = to_dfa("F(a@t & b@t & c@t) | F(d & X a@t)", exclusive=[["a@t", "d"]],
+                 capacity=[(["a@t", "b@t", "c@t"], 2)])
+    text = to_hoa(dfa)
+    assert "labkit-capacity: 2 0 1 2" in text
+    back = from_hoa(text)
+    assert (back.n_states, back.edges, back.exclusive, back.capacity) == (
+        dfa.n_states, dfa.edges, dfa.exclusive, dfa.capacity)

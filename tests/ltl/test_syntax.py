@@ -110,3 +110,25 @@ def test_constructors_check_their_operands():
                 lambda: Prop(""), lambda: parse("true").__class__("yes")):
         with pytest.raises((TypeError, ValueError)):
             bad()
+
+
+@pytest.mark.parametrize("text, tree", [
+    ("F cup-1@heat", Finally(Prop("cup-1@heat"))),
+    ("cup-1@heat->b", Implies(Prop("cup-1@heat"), Prop("b"))),
+    ("a->b@c", Implies(Prop("a"), Prop("b@c"))),            # a dash before > is still an arrow
+    ("a-->b@c", Implies(Prop("a"), Prop("b@c"))),
+    ("Ecup-1@heat", Finally(Prop("cup-1@heat"))),
+    ('F "Fork@heat"', Finally(Prop("Fork@heat"))),
+])
+def test_a_dash_inside_an_object_name(text, tree):
+    """Scene object names may hold '-' (cup-1): the object of object@label may too."""
+    f = parse(text)
+    assert f == tree and parse(str(f)) == f
+    assert str(Prop("cup-1@heat")) == "cup-1@heat" and str(Prop("cup-1")) == '"cup-1"'
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32).map(random.Random), st.integers(0, 10))
+def test_round_trip_with_dashed_object_names(rng, size):
+    f = random_formula(rng, aps=("a", "cup-1@heat", "x--y@z", "F-1@l", "Fork-2@l"), size=size)
+    assert parse(str(f)) == f and parse(to_spot(f)) == f

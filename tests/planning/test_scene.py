@@ -1,8 +1,12 @@
 """The scene file and its loader: the paper's scene, and every bad scene refused by field."""
+import json
 import math
 import os
+import re
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from labkit.errors import SceneError
 from labkit.planning.scene import DEFAULT_SCENE, INTER, load_scene, parse_scene
@@ -120,3 +124,45 @@ def test_the_scene_tasks_are_the_papers_formulas():
     s = load_scene()
     for name, text in (("task1", PHI1), ("task2", PHI2), ("task2_tightened", PHI2_TIGHTENED)):
         assert s.resolve_task(name) == parse(text), name
+
+
+# ------------------------------------------------------------------ object names and formulas
+# The rule: a scene accepts an object name made of letters, digits, _ and - (not starting
+# with a digit or -), and every such name can be written in a formula: bare (cup-1@heat),
+# or quoted when it starts like a run of prefix operators ("Fork@heat", as Spot quotes "Fa").
+NAMES = st.from_regex(r"[A-Za-z_][A-Za-z0-9_\-]{0,8}", fullmatch=True).filter(
+    lambda n: n not in ("salad", "book", "pen"))
+
+
+def with_object(name: str, task: str) -> str:
+    """The paper's scene with meat renamed ``name`` and one task, written as a TOML literal."""
+    return TEXT.split("\n[tasks]")[0].replace('name = "meat"', f'name = "{name}"', 1) + f"\n[tasks]\ngo = '{task}'\n"
+
+
+@settings(max_examples=150, deadline=None)
+@given(NAMES)
+def test_every_object_name_the_loader_accepts_a_formula_can_name(name):
+    from labkit.ltl import Finally, Prop, parse
+
+    goal = Finally(Prop(f"{name}@heat"))
+    printed = str(goal)
+    scene = parse_scene(with_object(name, printed))
+    assert scene.object_names[0] == name and scene.resolve_task("go") == goal == parse(printed)
+    needs_quotes = re.match(r"[FGXE]+[a-z_]", name) is not None     # Fork@heat is F ork@heat
+    assert ('"' in printed) == needs_quotes, printed
+    if not needs_quotes:
+        assert parse(f"E({name}@heat & X E {name}@pers)").aps == {f"{name}@heat", f"{name}@pers"}
+
+
+@pytest.mark.parametrize("name", ["1cup", "-cup", "cup 1", "cup@x", "cup.1", "cüp", "", "cup\"1"])
+def test_object_names_no_formula_can_write_are_refused_at_load(name):
+    with pytest.raises(SceneError, match=r"objects\[0\]\.name"):
+        parse_scene(with_object(name, "F salad@heat").replace(f'name = "{name}"', f"name = {json.dumps(name)}", 1))
+
+
+def test_a_dashed_object_is_planned_for():
+    from labkit.planning import plan_task
+
+    scene = parse_scene(with_object("cup-1", "E(cup-1@heat & X E cup-1@pers)"))
+    r = plan_task(scene, "go")
+    assert r.found and r.plan.moved()[-1][0] == "cup-1" and "cup-1@heat" in r.dfa.ap
