@@ -10,6 +10,9 @@ import json
 import sys
 from pathlib import Path
 
+from labkit.errors import LabkitError
+from labkit.figures import DPI, DPI_RANGE, FORMATS
+
 
 def _print_json(obj) -> None:
     print(json.dumps(obj, indent=2, sort_keys=False))
@@ -55,11 +58,15 @@ def _cmd_plan(args) -> int:
 # --------------------------------------------------------------------------- stage 7
 def _cmd_run(args) -> int:
     from labkit.sim import run_task, write_run
-    from labkit.sim.files import gif_frame_every
+    from labkit.sim.camera import parse_size
+    from labkit.sim.files import gif_frame_every, video_frame_every, video_path
 
-    run = run_task(args.scene, args.task, displace=args.displace, frame_every=gif_frame_every() if args.gif else 0,
+    size = parse_size(args.size)  # bad --size or --video: an error before the run, not after it
+    video = video_path(args.video) if args.video else None
+    every = video_frame_every() if video else gif_frame_every() if args.gif else 0
+    run = run_task(args.scene, args.task, displace=args.displace, frame_every=every, frame_size=size,
                    progress=not args.json and None, max_nodes=args.max_nodes, timeout=args.timeout)
-    write_run(run, Path(args.out), gif=args.gif)
+    write_run(run, Path(args.out), gif=args.gif, video=video, frame_every=every)
     report = run.report
     if args.json:
         _print_json(report)
@@ -78,14 +85,41 @@ def _cmd_run(args) -> int:
 
 # --------------------------------------------------------------------------- figures, bench
 def _cmd_render(args) -> int:
-    from labkit.figures import render
+    from labkit.figures import listing, render
 
-    paths = render(args.out, names=args.names, progress=False if args.json else None)
+    if args.list:
+        rows = listing()
+        if args.json:
+            _print_json([{"name": n, "notebook": nb, "caption": c} for n, nb, c in rows])
+        else:
+            width = max(len(n) for n, _, _ in rows)
+            for name, notebook, caption in rows:
+                print(f"{name:<{width}}  {notebook:<26}  {caption}")
+        return 0
+    if not args.out:
+        raise LabkitError("render: --out DIR is required (or --list)")
+    paths = render(args.out, names=args.names, format=args.format, dpi=args.dpi,
+                   progress=False if args.json else None)
     if args.json:
         _print_json([str(p) for p in paths])
     else:
         for p in paths:
             print(f"wrote {p}")
+    return 0
+
+
+def _cmd_book(args) -> int:
+    from labkit.book import build
+
+    book = build(args.out, notebooks=args.notebooks, student=args.student, progress=False if args.json else None)
+    if args.json:
+        _print_json({"index": str(book.index), "pages": [str(p) for p in book.pages],
+                     "figures": [str(p) for p in book.rendered], "seconds": book.seconds})
+    else:
+        for page in book.pages:
+            print(f"wrote {page}  ({book.seconds[page.stem]:.1f} s)")
+        print(f"wrote {book.index}: {len(book.pages)} pages, {len(book.rendered)} figures rendered apart, "
+              f"{book.seconds['total']:.1f} s; open it in a browser, no server needed")
     return 0
 
 
@@ -103,8 +137,8 @@ def _cmd_bench(args) -> int:
 def _cmd_demo(args) -> int:
     """The README's main job: every course figure, then Task 2 executed with its GIF."""
     out = Path(args.out)
-    _cmd_render(argparse.Namespace(out=out / "figures", names=None, json=False))
-    code = _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True,
+    _cmd_render(argparse.Namespace(out=out / "figures", names=None, format="png", dpi=DPI, list=False, json=False))
+    code = _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True, video=None, size="320x240",
                                        displace=None, json=False, max_nodes=MAX_NODES, timeout=TIMEOUT))
     print(f"demo: course figures in {out / 'figures'}/, Task 2 animation {out / 'task2' / 'run.gif'}, "
           f"plots {out / 'task2' / 'ee_path.png'} and {out / 'task2' / 'clearance.png'}")
@@ -211,16 +245,31 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--task", required=True)
     s.add_argument("--out", required=True)
     s.add_argument("--gif", action="store_true", help="also write an animated GIF and plots")
+    s.add_argument("--video", metavar="FILE.mp4",
+                   help="also write an H.264 video in simulated time (a frame every 10 control steps: 10 fps)")
+    s.add_argument("--size", default="320x240", metavar="WxH",
+                   help="frame size in pixels for --gif and --video, up to 1280x960 (default 320x240)")
     s.add_argument("--displace", help="OBJECT:DX,DY@STEP, move an object mid-run (m, control step)")
     budget_options(s)
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_run)
 
-    s = sub.add_parser("render", help="write every course figure as PNG, headless")
-    s.add_argument("--out", required=True)
+    s = sub.add_parser("render", help="write the course figures as PNG, SVG or PDF, headless")
+    s.add_argument("--out", help="output folder (required unless --list)")
     s.add_argument("names", nargs="*", help="figure names (default: all)")
+    s.add_argument("--format", choices=FORMATS, default="png",
+                   help="png (raster), svg (text kept as text) or pdf (TrueType fonts embedded)")
+    s.add_argument("--dpi", type=int, default=DPI, help=f"dots per inch, {DPI_RANGE[0]}-{DPI_RANGE[1]} (default {DPI})")
+    s.add_argument("--list", action="store_true", help="print each figure's name, notebook and caption")
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_render)
+
+    s = sub.add_parser("book", help="execute the course notebooks and write them as a static web site")
+    s.add_argument("--out", required=True, help="the site's folder (index.html and one page per notebook)")
+    s.add_argument("--student", action="store_true", help="the released notebooks instead of the instructor ones")
+    s.add_argument("--notebooks", help="folder of the course notebooks (default: ./notebooks, then labkit's checkout)")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(fn=_cmd_book)
 
     s = sub.add_parser("bench", help="run the benchmark table")
     s.add_argument("names", nargs="*", help="benchmark names (default: all)")
@@ -255,8 +304,6 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     """Entry point of the ``labkit`` console script."""
     import matplotlib
-
-    from labkit.errors import LabkitError
 
     matplotlib.use("Agg")  # the command line is headless: figures go to files, never to windows
     args = build_parser().parse_args(argv)

@@ -19,6 +19,7 @@ from labkit.planning.plan import plan_task
 from labkit.planning.product import Product, explicit_product
 from labkit.planning.scene import load_scene, make_scene
 from labkit.planning.task import task_of
+from labkit.registry import Figure
 
 
 def _node_circle(ax, xy, text, colour="#dde8f6", r=0.32, fs=9):
@@ -230,9 +231,11 @@ def table1_figure(rows=None):
 
 
 def scale_figure(study=None, hard=None):
-    """Scale study: sorting n objects among k locations, time and nodes for every search;
-    and the hard instances where the labels' capacity binds, A* with and without capacity
-    reasoning (:func:`labkit.planning.experiments.hard_study`)."""
+    """Scale study and hard instances: every search on sorting tasks, A* where a label's capacity binds.
+
+    Top: time and nodes of every search on sorting n objects among k locations. Bottom: the
+    hard instances (:func:`labkit.planning.experiments.hard_study`), nodes expanded by A*
+    with and without capacity reasoning."""
     points = [(2, 4), (3, 6), (4, 8), (6, 12)] if fast_mode() else \
         [(2, 4), (2, 8), (3, 6), (3, 12), (4, 8), (4, 12), (5, 10), (6, 8), (6, 12)]
     budget = 60_000 if fast_mode() else 200_000
@@ -300,13 +303,13 @@ def _hard_axes(ax, hard, budget):
 
 
 FIGURES = {
-    "planning_motion_graph": motion_graph_figure,
-    "planning_location_graph": location_graph_figure,
-    "planning_scene": scene_figure,
-    "planning_growth": growth_figure,
-    "planning_small_product": small_product_figure,
-    "planning_task1_plan": task1_plan_figure,
-    "planning_task2_plan": task2_plan_figure,
-    "planning_table1": table1_figure,
-    "planning_scale": scale_figure,
+    "planning_motion_graph": Figure(motion_graph_figure, "03_abstraction"),
+    "planning_location_graph": Figure(location_graph_figure, "03_abstraction"),
+    "planning_scene": Figure(scene_figure, "03_abstraction"),
+    "planning_growth": Figure(growth_figure, "03_abstraction"),
+    "planning_small_product": Figure(small_product_figure, "04_product_and_search"),
+    "planning_task1_plan": Figure(task1_plan_figure, "04_product_and_search"),
+    "planning_task2_plan": Figure(task2_plan_figure, "04_product_and_search"),
+    "planning_table1": Figure(table1_figure, "04_product_and_search"),
+    "planning_scale": Figure(scale_figure, "04_product_and_search"),
 }
