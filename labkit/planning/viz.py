@@ -254,13 +254,13 @@ def scale_figure(study=None, hard=None):
         ax2.loglog([x for x, _ in ok], [m["product_nodes"] for _, m in ok], marker, label=label)
         for x, e in zip(xs, study):
             if e[name]["over_budget"]:
-                ax2.plot(x, e[name]["product_nodes"], "rx", ms=10)
+                ax2.plot(x, max(e[name]["product_nodes"], budget), "rx", ms=10)   # at least the budget
     for x, e in zip(xs, study):
         ax1.annotate(f"{e['objects']}/{e['locations']}", (x, e["astar_dfa"]["median"]), fontsize=7,
                      textcoords="offset points", xytext=(3, -10))
     big = max(study, key=lambda e: e["R_nodes"]["total"])
     ax2.set_ylim(top=ax2.get_ylim()[1] * 30)
-    ax2.text(0.02, 0.97, f"red x: explicit / Dijkstra stopped at the {budget}-node budget\n"
+    ax2.text(0.02, 0.97, f"red x: explicit / Dijkstra over the {budget}-node budget (stopped,\nor refused before building)\n"
                          f"{big['objects']} objects, {big['locations']} locations: |V_R| = {big['R_nodes']['total']:,}:\n"
                          f"explicit product too large to build; on the fly A*\n"
                          f"{big['astar_dfa']['median'] * 1e3:.0f} ms, {big['astar_dfa']['expanded']} expanded",
