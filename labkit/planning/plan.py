@@ -267,7 +267,6 @@ HEURISTICS = ("dfa", "distance", "none")
 DFA distance, or none (Dijkstra)."""
 NODE_BYTES = {"onthefly": 400, "explicit": 2000}
 """Memory per product node (bytes, measured; the explicit product holds networkx graphs)."""
-BUDGETS = {"nodes": "the node budget", "time": "the time budget", "memory": "the memory"}
 
 
 def _plan_from(path, product, cost_kind: str, task: Task) -> Plan:

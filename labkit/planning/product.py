@@ -170,12 +170,6 @@ class Heuristic:
     def __call__(self, p) -> float:
         return self.fn(p)
 
-    @property
-    def description(self) -> str:
-        """``name`` in words, with the fallback's reason when there was one."""
-        text = HEURISTIC_NAMES[self.name]
-        return f"{text} (fallback: {self.fallback})" if self.fallback else text
-
 
 HEURISTIC_NAMES = {
     "relaxed-capacity": "relaxed DFA with label capacities",
@@ -222,24 +216,25 @@ def relaxed_distances(product: Product, max_states: int | None = None, occupancy
     and its start label), so the relaxation knows that the label is full until it leaves.
     Its moves, each one edge:
 
-    * wait — the letter stays: ``z ← δ(z, σ)``, and gap becomes any of
-      ``max(gap − 1, 0) … 2``;
+    * wait — the letter stays: ``z ← δ(z, σ)``, ``gap ← max(gap − 1, 0)``;
     * when ``gap = 0`` and nothing tracked is held — GRASP object o: o goes to the
       gripper, ``gap ← 2``;
     * when ``gap = 0`` and o is held — PLACE o at one of its options or elsewhere, if the
       label then holds at most as many tracked objects as it has locations; ``gap ← 2``.
 
-    Why it is admissible (unit cost): map a product node to the relaxed state of its
-    z, of where each tracked object is (its label if that is one of its options, else
-    elsewhere; the gripper) and of :func:`_gap`. Every edge of P maps to a move: GRASP and
-    PLACE need ``gap = 0`` (a GRASP is at least three edges after a PLACE and vice versa,
-    rules R1–R6); a real placement fills a label with at most as many objects as it has
-    locations, so the tracked ones at it are no more; MOVE and HOLD leave the letter as
-    it is; untracked objects and where exactly "elsewhere" is are dropped. So every
-    accepting path of P from a node is a relaxed path from its image with as many edges,
-    and the relaxed distance — found by a backward breadth-first search from the
-    accepting states over the relaxed states reachable from p0's image — is a lower bound
-    on the remaining cost. It never falls below d(z): each move reads one letter.
+    Why it is admissible (unit cost): map a product node to the relaxed state of its z,
+    of where each tracked object is (its label if that is one of its options, else
+    elsewhere; the gripper) and of :func:`_gap`. Along a path of P, :func:`_gap` drops by at
+    most one per edge and is 0 before every GRASP and PLACE (a GRASP is at least three
+    edges after a PLACE and vice versa, rules R1–R6); MOVE and HOLD leave the letter as it
+    is; a real placement fills a label with at most as many objects as it has locations,
+    hence with at most as many tracked ones. So the relaxation can copy every accepting
+    path of P from a node, move for move and with as many edges, from the node's image,
+    its gap never above the node's (a smaller gap never delays a move); untracked objects
+    and where exactly "elsewhere" is are dropped. The relaxed distance — a backward
+    breadth-first search from the accepting states, over the (z, pattern) pairs that
+    p0's image reaches, with every gap — is therefore a lower bound on the remaining
+    cost. It never falls below d(z): each move reads one letter.
 
     ``capacity=False`` (and ``occupancy=False``) drops the capacities from the moves: the
     relaxation as it was before capacity reasoning, kept to measure the difference
