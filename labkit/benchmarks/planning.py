@@ -96,8 +96,8 @@ def bench_hard(quick: bool) -> list:
                   if b["stopped"] == "nodes" else f"stopped at the {seconds:g} s budget" if b["stopped"]
                   else f"no plan after {b['expanded']} expanded")
         solved = e["found"] or e["expanded"] == 0
-        how = (f"{e['expanded']} expanded / {e['generated']} generated, heuristic {e['heuristic']}" if e["expanded"]
-               else "before any search")
+        how = (f"{e['expanded']} expanded / {e['generated']} generated, heuristic {e['heuristic']}"
+               if e["heuristic"] else "before any search")
         rows.append(row(tag, e["seconds"], 1 if quick else 5, "ms", target="<= 1 s", ok=solved and e["seconds"] <= 1.0,
                         note=f"{e['what']}: {outcome}, {how}; without capacity reasoning ({b['heuristic']}): {before}"))
         if e["name"].startswith(("swaps", "reversal")):

@@ -168,8 +168,8 @@ class PlanResult:
     (why no plan), and the search statistics printed by ``labkit plan --json``.
 
     ``heuristic`` is the one asked for; ``heuristic_used`` the one the search ran with
-    (:data:`labkit.planning.product.HEURISTIC_NAMES`) and ``heuristic_fallback`` why a
-    stronger one was not used. ``budget`` names the budget that stopped the search
+    (:data:`labkit.planning.product.HEURISTIC_NAMES`; ``None`` when no search was needed)
+    and ``heuristic_fallback`` why a stronger one was not used. ``budget`` names the budget that stopped the search
     (``"nodes"``, ``"time"``, ``"memory"``; ``None`` when it ended by itself), and
     ``bound`` is then the least cost any plan can still have."""
 
@@ -186,7 +186,7 @@ class PlanResult:
     seconds: float
     labels: object
     reachable_dfa_states: tuple = ()
-    heuristic_used: str = "none"
+    heuristic_used: str | None = "none"
     heuristic_fallback: str = ""
     budget: str | None = None
     bound: float | None = None
@@ -223,6 +223,8 @@ class PlanResult:
     @property
     def search(self) -> str:
         """How P was searched, in words: the method and the heuristic actually used."""
+        if self.heuristic_used is None:
+            return "no search needed"
         if self.method == "explicit":
             return "explicit product, networkx Dijkstra"
         if self.heuristic_used == "none":
@@ -401,7 +403,8 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
     if dfa.distance_to_accepting()[p0[1]] == math.inf:   # no search can help
         reason = f"{_never(task, scene)}; no accepting DFA state is reachable from the start (DFA state {p0[1]})"
         return PlanResult(False, None, reason, abstraction_nodes=1, product_nodes=1, expanded=0,
-                          seconds=time.perf_counter() - t0, reachable_dfa_states=(p0[1],), **common)
+                          seconds=time.perf_counter() - t0, reachable_dfa_states=(p0[1],),
+                          heuristic_used=None, **common)
 
     if method == "explicit":
         size = abstraction_size(len(scene.object_names), len(scene.location_names))["total"] * dfa.n_states

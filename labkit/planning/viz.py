@@ -288,7 +288,8 @@ def _hard_axes(ax, hard, budget):
         ax.barh(y - 0.2, b["expanded"], 0.38, color="0.6", hatch="" if b["found"] else "//",
                 label="without (hatched: stopped at the budget)" if y == ys[0] else None)
         told = (f"{e['length']} actions, {e['expanded']} exp., {e['seconds'] * 1e3:.0f} ms" if e["found"]
-                else f"refused at once, {e['seconds'] * 1e3:.1f} ms" if e["expanded"] == 0 else "no plan")
+                else f"refused before any search, {e['seconds'] * 1e3:.1f} ms" if e["heuristic"] is None
+                else "no plan")
         ax.text(max(e["expanded"], 1) * 1.3, y + 0.2, told, va="center", fontsize=6.5)
         was = f"{b['seconds']:.1f} s" + ("" if b["found"] else f", stopped at the {budget}-node budget")
         ax.text(b["expanded"] * 1.3, y - 0.2, was, va="center", fontsize=6.5, color="0.3")

@@ -129,6 +129,7 @@ def test_more_objects_than_a_label_holds_is_refused_before_any_search(method):
     for text in ["E(o0@a & o1@a)", "E(o0@b & o1@b & o2@b)", "E(o0@c & X E(o1@a & o2@a))"]:
         r = plan_task(scene, text, method=method)
         assert not r.found and r.expanded == 0 and r.product_nodes == 1, text
+        assert r.heuristic_used is None and "no search needed" in r.describe()
         assert "more objects at a label than it has locations" in r.reason, r.reason
     assert plan_task(scene, "E(o0@b & o1@b)", method=method).found    # two fit at b
 
