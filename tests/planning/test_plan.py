@@ -7,7 +7,7 @@ import pytest
 
 from labkit.cli import main
 from labkit.errors import LabkitError
-from labkit.planning import GRASP, HOLD, MOVE, PLACE, load_scene, plan_task, task_of
+from labkit.planning import GRASP, HOLD, MOVE, PLACE, load_scene, make_scene, plan_task, task_of
 
 KEYS = {"plan", "cost", "abstraction_nodes", "product_nodes", "expanded", "seconds", "labels", "dfa"}
 STEP_KEYS = {"action", "ee", "held", "arrangement", "dfa_state"}
@@ -99,8 +99,9 @@ def test_trivial_tasks_say_so_in_words(task, words):
 
 def test_named_tasks_keep_their_name_in_the_header(task1):
     assert task1.describe().startswith("task task1: F(meat@heat") and task1.task.named
-    assert plan_task(load_scene(), "task1", heuristic="none").search == "on the fly, Dijkstra"
-    assert plan_task(load_scene(), "E meat@heat", "explicit").search == "explicit product, networkx Dijkstra"
+    tiny = make_scene(2, 3)
+    assert plan_task(tiny, "E o0@l2", heuristic="none").search == "on the fly, Dijkstra"
+    assert plan_task(tiny, "E o0@l2", "explicit").search == "explicit product, networkx Dijkstra"
 
 
 # ------------------------------------------------------------------ budgets
