@@ -122,19 +122,15 @@ def _cmd_grade(args) -> int:
     from labkit.grading import grade
 
     summary = grade(Path(args.submissions), Path(args.out), jobs=args.jobs,
-                    progress=False if args.json else None)
+                    progress=False if args.json else None,
+                    on_warning=lambda text: print(f"labkit: warning: {text}", file=sys.stderr, flush=True))
     if args.json:
         _print_json(summary)
     else:
         for student, total, maximum in summary["totals"]:
             print(f"{student:<24} {total:>6g} / {maximum:g}")
-        print(f"wrote {Path(args.out) / 'grades.csv'}, feedback/ and <student>/results.json "
+        print(f"wrote {Path(args.out) / 'grades.csv'} and students/<student>/feedback.md, results.json "
               f"({summary['seconds']:.1f} s)")
-    if not summary["landlock"]:
-        print("labkit: warning: no Landlock on this system: student code can write files "
-              "outside its sandbox folder", file=sys.stderr)
-    for warning in summary["warnings"]:
-        print(f"labkit: warning: {warning}", file=sys.stderr)
     return 0
 
 

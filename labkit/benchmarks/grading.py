@@ -27,20 +27,10 @@ def _course_notebooks() -> list[Path]:
 
 def references() -> dict:
     """exercise id -> {graded name: "module:qualname"} from the hidden checks."""
-    import importlib.util
-
-    from labkit.grading.checks import Exercise
+    from labkit.grading.checks import declared
     from labkit.grading.grade import default_checks
 
-    refs = {}
-    for path in sorted(default_checks().glob("[!_]*.py")):
-        spec = importlib.util.spec_from_file_location(f"bench_checks_{path.stem}", path)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        for v in vars(module).values():
-            if isinstance(v, Exercise):
-                refs[v.id] = dict(v.reference)
-    return refs
+    return {ex.id: dict(ex.reference) for module in declared(default_checks()) for ex in module.exercises}
 
 
 def cheat(source: str, references: dict) -> str:

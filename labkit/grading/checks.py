@@ -424,11 +424,11 @@ def prepare(ex: Exercise) -> Prepared:
             raise GradingError(f"{ex.module}: exercise {ex.id} yielded {c!r}, not a Case")
         where = f"{ex.module}: exercise {ex.id}: case {c.name!r}"
         try:
-            args, kwargs = wire.loads(wire.dumps(c.args)), wire.loads(wire.dumps(c.kwargs))
+            args, kwargs = wire.loads(wire.dumps(c.args), True), wire.loads(wire.dumps(c.kwargs), True)
         except (TypeError, ValueError) as exc:
             raise GradingError(f"{where}: arguments cannot be sent to the sandbox ({exc})") from None
         try:
-            inputs = None if c.each is None else wire.loads(wire.dumps(c.each))
+            inputs = None if c.each is None else wire.loads(wire.dumps(c.each), True)
         except (TypeError, ValueError) as exc:
             raise GradingError(f"{where}: inputs cannot be sent to the sandbox ({exc})") from None
         if c.expect is REFERENCE:
@@ -467,8 +467,19 @@ def digest(directory: Path) -> str:
     return h.hexdigest()
 
 
-def load(directory: Path) -> list[NotebookChecks]:
-    """Import every check module of ``directory`` and prepare its exercises.
+@dataclass(frozen=True)
+class CheckModule:
+    """One hidden-check module as declared: its file, the notebook it grades and its
+    exercises (not prepared), in declaration order."""
+
+    path: Path
+    notebook: str
+    exercises: tuple
+
+
+def declared(directory: Path) -> list[CheckModule]:
+    """Import every check module of ``directory`` (``*.py`` not starting with ``_``), in
+    file-name order: the one loader of hidden checks (:func:`load` prepares them).
 
     Raises
     ------
@@ -480,7 +491,7 @@ def load(directory: Path) -> list[NotebookChecks]:
     if not paths:
         raise GradingError(f"{directory}: no hidden-check modules (*.py)")
     tag = hashlib.sha1(str(directory.resolve()).encode()).hexdigest()[:8]
-    suite, seen = [], {}
+    modules, seen = [], {}
     for path in paths:
         spec = importlib.util.spec_from_file_location(f"labkit_checks_{tag}_{path.stem}", path)
         module = importlib.util.module_from_spec(spec)
@@ -494,13 +505,52 @@ def load(directory: Path) -> list[NotebookChecks]:
                 if obj.id in seen:
                     raise GradingError(f"{path}: exercise {obj.id} already declared in {seen[obj.id]}")
                 seen[obj.id] = path.name
-                ex = dataclasses.replace(obj, notebook=notebook, module=path.name)
-                exercises.append(prepare(ex))
-        suite.append(NotebookChecks(notebook, tuple(exercises), path))
+                exercises.append(dataclasses.replace(obj, notebook=notebook, module=path.name))
+        modules.append(CheckModule(path, notebook, tuple(exercises)))
+    return modules
+
+
+def load(directory: Path) -> list[NotebookChecks]:
+    """Import every check module of ``directory`` (:func:`declared`) and prepare its
+    exercises, sorted by notebook.
+
+    Raises
+    ------
+    GradingError
+        As :func:`declared`, or an exercise whose cases cannot be prepared.
+    """
+    suite = [NotebookChecks(m.notebook, tuple(prepare(ex) for ex in m.exercises), m.path)
+             for m in declared(directory)]
     return sorted(suite, key=lambda nc: nc.notebook)
 
 
 # --------------------------------------------------------------------------- scanning
+def parse_cell(source: str):
+    """The AST of a cell's source, or None if it does not parse (a syntax error, or
+    source too deep or too large for the parser)."""
+    try:
+        return ast.parse(source)
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        return None
+
+
+def labkit_imports(source: str) -> list[str]:
+    """The labkit modules a cell's imports may name (``import labkit.a.b``; ``from
+    labkit.a import b``: ``labkit.a`` and, if ``b`` is a submodule, ``labkit.a.b``).
+
+    >>> labkit_imports("import numpy\\nfrom labkit.ltl import parse\\nimport labkit.robot.dh as d")
+    ['labkit.ltl', 'labkit.ltl.parse', 'labkit.robot.dh']
+    """
+    tree = parse_cell(source)
+    found = []
+    for node in ast.walk(tree) if tree is not None else ():
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name.split(".")[0] == "labkit"]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").split(".")[0] == "labkit":
+            found += [node.module] + [f"{node.module}.{a.name}" for a in node.names if a.name != "*"]
+    return list(dict.fromkeys(found))
+
+
 def reference_uses(source: str, tripwires) -> list[str]:
     """The tripwired references that a cell's source imports or names through a labkit
     module (``from labkit.x import ref``, ``labkit.x.ref``, ``alias.ref``).
@@ -510,9 +560,8 @@ def reference_uses(source: str, tripwires) -> list[str]:
     >>> reference_uses("def dh_transform(a, d, al, th):\\n    return 0", ["labkit.robot.dh:dh_transform"])
     []
     """
-    try:
-        tree = ast.parse(source)
-    except SyntaxError:
+    tree = parse_cell(source)
+    if tree is None:
         return []
     names = {}
     for spec in tripwires:

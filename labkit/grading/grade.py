@@ -6,35 +6,56 @@ cell of the student's notebook whose metadata says ``{"labkit": {"exercise": id}
 names), and runs **only that cell**, alone, in a fresh sandboxed process
 (:mod:`labkit.grading.sandbox`); no other cell of the notebook runs. The process then
 calls the student's function on the inputs of every hidden case and sends the values
-back; the grader compares them, in its own process, with the values labkit's
-reference gave (computed once, before any student code runs).
+back; the grader decodes and compares them, in its own process and within a time
+budget per case (:mod:`labkit.grading.budget`), with the values labkit's reference gave
+(computed once, before any student code runs).
+
+Each student's folder is copied once (regular files only, capped:
+:mod:`labkit.grading.submission`); their notebooks are read and checked before any of
+their code runs, and every exercise runs in that copy, which it may read but not
+change.
 
 Scores: an exercise's points are shared by its cases in proportion to their weights. An
 exercise whose cell imports its labkit reference, or whose code calls it at run time
-(a tripwire), scores 0. A missing notebook, a missing cell, an error, a timeout, a
-crash or the memory limit cost only the cases they hit.
+(a tripwire), scores 0. A missing or malformed notebook, a missing cell, an error, a
+timeout, a crash, a limit or a malformed message cost only that student the cases they
+hit.
 """
 from __future__ import annotations
 
 import os
+import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from labkit.errors import GradingError
-from labkit.grading.checks import describe
+from labkit.grading.checks import describe, parse_cell
+
+MAX_CELL_CHARS = 1_000_000
 
 
 @dataclass(frozen=True)
 class Limits:
-    """Per-exercise wall time (s), per-notebook wall time (s), memory (MiB) and the size
-    cap (MiB) of any file the student's code writes, stdout and stderr included."""
+    """What one submission may use.
+
+    Per exercise: ``exercise_s`` wall time (s); ``memory_mb`` for all its processes
+    together (MiB; per process where the grader cannot make cgroups); ``output_mb``,
+    the size of any file it writes, stdout and stderr included (MiB); ``processes``,
+    how many it may run at once. Per notebook: ``notebook_s`` wall time (s). Per case:
+    ``compare_s``, the grader's own time to decode and compare the answer (s). Per
+    student: ``folder_mb`` and ``files``, what their folder may hold to be graded.
+    """
 
     exercise_s: float = 20.0
     notebook_s: float = 300.0
     memory_mb: int = 2048
     output_mb: int = 8
+    processes: int = 64
+    compare_s: float = 10.0
+    folder_mb: int = 100
+    files: int = 10_000
 
 
 @dataclass(frozen=True)
@@ -63,7 +84,8 @@ class ExerciseResult:
 
 @dataclass(frozen=True)
 class StudentResult:
-    """All exercises of one student, in the order of the hidden checks."""
+    """All exercises of one student, in the order of the hidden checks (``student``:
+    the folder name as printable text, :func:`labkit.grading.report.student_id`)."""
 
     student: str
     exercises: tuple = field(default_factory=tuple)
@@ -91,22 +113,11 @@ def last_lines(text: str, n: int = 6) -> str:
     return "\n".join([ln for ln in (text or "").splitlines() if ln.strip()][-n:])
 
 
-def find_notebook(folder: Path, name: str) -> Path | None:
-    """The student's copy of notebook ``name``: in the folder, else the shallowest below it."""
-    direct = folder / name
-    if direct.is_file():
-        return direct
-    found = sorted((p for p in folder.rglob(name) if p.is_file() and ".ipynb_checkpoints" not in p.parts),
-                   key=lambda p: (len(p.parts), str(p)))
-    return found[0] if found else None
-
-
 def _defines(source: str, names) -> bool:
     import ast
 
-    try:
-        tree = ast.parse(source)
-    except SyntaxError:
+    tree = parse_cell(source)
+    if tree is None:
         return False
     defined = set()
     for node in tree.body:
@@ -159,9 +170,20 @@ def _compare_each(c, got, want):
     return f"wrong for {len(wrong)} of {len(want)} inputs; for {describe(c.each[k])}: {verdict}"
 
 
-def _case_result(c, want, msg, run) -> CaseResult:
-    """The verdict on one case from the message its call sent back (None: no message)."""
+def _verdict(c, want, msg) -> str | None:
+    """Decode the student's value and compare it (None: right)."""
     from labkit.grading import wire
+
+    try:
+        got = wire.decode(msg["value"])
+    except Exception as exc:  # a malformed value from the student's process
+        return f"returned a value the grader cannot read ({exc})"
+    return _compare_each(c, got, want) if c.each is not None else _compare(c.compare, got, want)
+
+
+def _case_result(c, want, msg, run, compare_s: float = Limits.compare_s) -> CaseResult:
+    """The verdict on one case from the message its call sent back (None: no message)."""
+    from labkit.grading import budget
 
     if msg is not None and msg.get("reference"):
         names = ", ".join(s.replace(":", ".") for s in msg["reference"])
@@ -170,22 +192,23 @@ def _case_result(c, want, msg, run) -> CaseResult:
         return CaseResult(c.name, False, "the exercise cell raised an error", last_lines(run.get("cell_error")))
     if msg is None:
         return CaseResult(c.name, False, run.get("fate") or "no result came back", last_lines(run.get("stderr"), 4))
-    if not msg.get("ok"):
-        tail, mro = last_lines(str(msg.get("error", ""))), msg.get("mro") or []
+    if not msg["ok"]:
+        tail, mro = last_lines(msg["error"]), msg["mro"]
         if mro[:1] == ["NotImplementedError"]:
             return CaseResult(c.name, False, "not implemented yet (raises NotImplementedError)")
         if c.raises is not None:
             return CaseResult(c.name, True) if c.raises in mro else \
                 CaseResult(c.name, False, f"raised {mro[0] if mro else 'an error'}, expected a {c.raises}", tail)
-        on = "" if msg.get("index") is None or c.each is None else f" on input {describe(c.each[msg['index']])}"
+        k = msg["index"]
+        on = f" on input {describe(c.each[k])}" if c.each is not None and k is not None and k < len(c.each) else ""
         return CaseResult(c.name, False, f"raised an error{on}", tail)
     if c.raises is not None:
         return CaseResult(c.name, False, f"returned a value, expected a {c.raises} to be raised")
     try:
-        got = wire.decode(msg.get("value"))
-    except Exception as exc:  # a malformed value from the student's process
-        return CaseResult(c.name, False, f"returned a value the grader cannot read ({exc})")
-    verdict = _compare_each(c, got, want) if c.each is not None else _compare(c.compare, got, want)
+        verdict = budget.within(compare_s, _verdict, c, want, msg)
+    except budget.OverBudget:
+        verdict = (f"the grader stopped comparing this answer after {compare_s:g} s, its time limit per "
+                   f"case (is it much larger than it needs to be?)")
     return CaseResult(c.name, verdict is None, verdict or "")
 
 
@@ -202,7 +225,7 @@ def _condensed(results: list) -> list:
     return out
 
 
-def judge(prep, run: dict, scanned=()) -> ExerciseResult:
+def judge(prep, run: dict, scanned=(), compare_s: float = Limits.compare_s) -> ExerciseResult:
     """Score one exercise from what its sandbox sent back (see the module docstring)."""
     ex = prep.exercise
     used = set(scanned) | set(run.get("cell_reference") or [])
@@ -210,7 +233,7 @@ def judge(prep, run: dict, scanned=()) -> ExerciseResult:
     for i, (c, want) in enumerate(zip(prep.cases, prep.expected)):
         msg = run["cases"][i] if i < len(run["cases"]) else None
         used |= set((msg or {}).get("reference") or [])
-        results.append(_case_result(c, want, msg, run))
+        results.append(_case_result(c, want, msg, run, compare_s))
     weights = sum(c.weight for c in prep.cases)
     score = ex.points * sum(c.weight for c, r in zip(prep.cases, results) if r.passed) / weights
     note = ""
@@ -219,30 +242,44 @@ def judge(prep, run: dict, scanned=()) -> ExerciseResult:
         note = (f"uses labkit's reference implementation of this exercise ({names}); "
                 f"a solution that calls the reference earns no points")
         score = 0.0
+    elif run.get("setup"):
+        note = f"the grader could not prepare this exercise's sandbox: {last_lines(run['setup'], 1)}"
     elif run.get("cell") is False:
         note = "the exercise cell raised an error"
     elif run.get("fate") and not run.get("done"):
         note = run["fate"]
+    elif run.get("rejected"):
+        note = f"the grader ignored {run['rejected']} malformed message(s) from the exercise's process"
     return ExerciseResult(ex.id, ex.notebook, ex.points, round(score, 4), tuple(_condensed(results)), note,
                           run.get("seconds", 0.0))
 
 
-def grade_notebook(folder: Path, checks, limits: Limits, landlock: bool = True) -> list[ExerciseResult]:
-    """Grade the exercises of one notebook of one student's folder."""
-    from labkit.grading.checks import reference_uses
+def _notebook(sub, name: str) -> tuple[dict | None, str]:
+    """Notebook ``name`` of a submission, checked, with only what grading reads (the
+    cells' type, source and metadata), or None and why not."""
+    from labkit.grading import submission
     from labkit.grading.release import read_notebook
-    from labkit.grading.sandbox import run_exercise
 
-    path = find_notebook(folder, checks.notebook)
+    path, why = submission.find(sub, name)
     if path is None:
-        return [_zero(p, f"notebook {checks.notebook} is missing from the submission")
-                for p in checks.exercises]
+        return None, why
     try:
         nb = read_notebook(path)
     except GradingError as exc:
-        return [_zero(p, f"{checks.notebook} cannot be read: {str(exc).split(': ', 1)[-1]}")
-                for p in checks.exercises]
-    out, budget = [], limits.notebook_s
+        return None, f"{name} cannot be read: {str(exc).split(': ', 1)[-1]}"
+    cells = [{k: c[k] for k in ("cell_type", "source", "metadata") if k in c} for c in nb["cells"]]
+    return {"cells": cells}, ""
+
+
+def _grade_notebook(sub, loaded, checks, limits: Limits, landlock: bool, forbidden) -> list[ExerciseResult]:
+    """Grade the exercises of one notebook (``loaded``: the notebook, or None and why)."""
+    from labkit.grading.checks import labkit_imports, reference_uses
+    from labkit.grading.sandbox import run_exercise
+
+    nb, why = loaded
+    if nb is None:
+        return [_zero(p, why) for p in checks.exercises]
+    out, budget_s = [], limits.notebook_s
     for prep in checks.exercises:
         ex = prep.exercise
         names = sorted({c.target for c in prep.cases})
@@ -250,59 +287,138 @@ def grade_notebook(folder: Path, checks, limits: Limits, landlock: bool = True) 
         if source is None:
             out.append(_zero(prep, note))
             continue
-        timeout = min(ex.timeout or limits.exercise_s, budget)
+        if len(source) > MAX_CELL_CHARS:
+            out.append(_zero(prep, f"the exercise cell is longer than {MAX_CELL_CHARS:,} characters"))
+            continue
+        timeout = min(ex.timeout or limits.exercise_s, budget_s)
         if timeout < 1.0:
             out.append(_zero(prep, f"the notebook's time limit ({limits.notebook_s:g} s) was used up "
                                    f"by earlier exercises"))
             continue
-        run = run_exercise(source, prep.calls, exercise=ex.id, tripwires=ex.tripwires,
-                           folder=folder, timeout=timeout, memory_mb=limits.memory_mb,
-                           output_mb=limits.output_mb, landlock=landlock)
-        budget -= run["seconds"]
-        result = judge(prep, run, reference_uses(source, ex.tripwires))
+        run = run_exercise(source, prep.calls, exercise=ex.id, tripwires=ex.tripwires, folder=sub.work,
+                           preload=labkit_imports(source), forbidden=forbidden, timeout=timeout,
+                           memory_mb=limits.memory_mb, output_mb=limits.output_mb,
+                           processes=limits.processes, landlock=landlock)
+        budget_s -= run["seconds"]
+        result = judge(prep, run, reference_uses(source, ex.tripwires), limits.compare_s)
         if note:
-            from dataclasses import replace
-
             result = replace(result, note=f"{note}. {result.note}".strip(". ") if result.note else note)
         out.append(result)
     return out
 
 
-def grade_student(folder: Path, suite, limits: Limits = Limits(), landlock: bool = True) -> StudentResult:
-    """Grade one student's folder against every notebook of the suite."""
-    exercises = []
-    for checks in suite:
-        exercises.extend(grade_notebook(folder, checks, limits, landlock))
-    return StudentResult(folder.name, tuple(exercises))
+def grade_student(folder: Path, suite, limits: Limits = Limits(), landlock: bool = True, forbidden=(),
+                  student: str | None = None) -> StudentResult:
+    """Grade one student's folder against every notebook of the suite: copy it once,
+    read its notebooks, then run its exercises one by one in that copy.
+
+    ``forbidden``: folders the exercises must not read even where they could read the
+    tree around them (the hidden checks, the submissions, the reports).
+    """
+    from labkit.grading import submission
+    from labkit.grading.report import student_id
+
+    folder = Path(folder)
+    student = student_id(folder.name) if student is None else student
+    with tempfile.TemporaryDirectory(prefix="labkit-grade-") as tmp:
+        sub = submission.stage(folder, Path(tmp) / "work", limits.folder_mb * 2**20, limits.files)
+        if sub.problem:
+            return StudentResult(student, tuple(_zero(p, sub.problem) for nc in suite for p in nc.exercises))
+        notebooks = {nc.notebook: _notebook(sub, nc.notebook) for nc in suite}  # before any code runs
+        exercises = []
+        for nc in suite:
+            exercises.extend(_grade_notebook(sub, notebooks[nc.notebook], nc, limits, landlock, forbidden))
+    return StudentResult(student, tuple(exercises))
+
+
+def _grade_safely(folder: Path, student: str, suite, limits: Limits, landlock: bool, forbidden):
+    """:func:`grade_student`, and if the grader itself fails on this submission, zeros
+    with the error (and a warning) instead of a lost run."""
+    try:
+        return grade_student(folder, suite, limits, landlock, forbidden, student), None
+    except Exception as exc:
+        why = f"the grader failed on this submission ({type(exc).__name__}: {exc}); please report it"
+        return (StudentResult(student, tuple(_zero(p, why) for nc in suite for p in nc.exercises)),
+                f"{student}: {why}")
 
 
 def students(submissions: Path) -> list[Path]:
-    """The student folders of ``submissions`` (hidden folders skipped), sorted by name."""
+    """The student folders of ``submissions``, sorted by name: every folder and every
+    symbolic link (graded as one: it scores 0, saying why) whose name does not start
+    with ``.`` or ``_``."""
     submissions = Path(submissions)
     if not submissions.is_dir():
         raise GradingError(f"{submissions}: not a folder of submissions")
-    return sorted((p for p in submissions.iterdir() if p.is_dir() and not p.name.startswith((".", "_"))),
+    return sorted((p for p in submissions.iterdir()
+                   if (p.is_symlink() or p.is_dir()) and not p.name.startswith((".", "_"))),
                   key=lambda p: p.name)
 
 
+def _ids(folders) -> list[str]:
+    """Every student's id in the reports, unique even where two folder names print alike."""
+    from labkit.grading.report import student_id
+
+    ids, seen = [], set()
+    for f in folders:
+        base = student = student_id(f.name)
+        n = 1
+        while student in seen:
+            n += 1
+            student = f"{base} ({n})"
+        seen.add(student)
+        ids.append(student)
+    return ids
+
+
+def confinement_warnings(found: dict, limits: Limits = Limits()) -> list[str]:
+    """What the sandbox could not enable on this machine (``found``: from
+    :func:`labkit.grading.sandbox.probe`), and what student code can then do."""
+    out = []
+    abi = found.get("landlock", 0)
+    if not abi:
+        out.append("no Landlock on this system (or it was turned off): student code can read and write every "
+                   "file your user can (the hidden checks' inputs, labkit's source, other submissions, the "
+                   "reports) and signal your processes")
+    elif abi < 6:
+        out.append(f"Landlock ABI {abi} < 6: student code can signal your other processes (the grader too)")
+    if not found.get("seccomp") and not found.get("net_namespace"):
+        out.append("no seccomp filter and no network namespace: student code can use the network"
+                   + (" (TCP only with Landlock ABI < 4)" if abi < 4 else " (UDP; TCP is refused by Landlock)"))
+    if not found.get("cgroup"):
+        out.append(f"no cgroup (the grader needs to be root or to have a delegated cgroup): memory is capped "
+                   f"per process ({limits.memory_mb} MiB each), not for an exercise's processes together, "
+                   f"and the number of processes by RLIMIT_NPROC"
+                   + (", which does not bind root" if found.get("root") else ""))
+    if not found.get("pid_namespace"):
+        out.append("no PID namespace (not root): the processes an exercise starts are ended by its keeper, "
+                   "which finds them as a child subreaper"
+                   + ("" if abi >= 6 else "; without Landlock signal scoping student code can kill the keeper "
+                                          "first and leave processes behind"))
+    if found.get("root") and not found.get("capabilities"):
+        out.append("running as root but the sandbox could not drop its capabilities")
+    return out
+
+
 def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Path | None = None,
-          limits: Limits = Limits(), landlock: bool = True) -> dict:
+          limits: Limits = Limits(), landlock: bool = True, on_warning=None) -> dict:
     """Grade every student folder of ``submissions``; write the reports into ``out``.
 
     Parameters
     ----------
     submissions : a folder with one folder per student holding their notebooks.
-    out : where ``grades.csv``, ``feedback/<student>.md`` and ``<student>/results.json`` go.
+    out : where ``grades.csv`` and ``students/<student>/{feedback.md,results.json}`` go.
     jobs : students graded in parallel.
     progress : show a progress bar over students (default: on a terminal).
     checks : the hidden-check modules (default :func:`default_checks`).
+    on_warning : called with each warning as it arises (what the sandbox cannot
+        enable here is known before any submission runs).
 
     Returns
     -------
     dict
         ``totals`` (list of ``(student, total, max)``), ``exercises``, ``max``,
         ``seconds`` (wall time), ``per_student_s``, ``landlock`` (ABI used, 0 if none),
-        ``warnings``.
+        ``confinement`` (what the sandbox enabled), ``warnings``.
 
     Raises
     ------
@@ -311,7 +427,7 @@ def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Pa
     """
     from labkit.grading import checks as checks_api
     from labkit.grading import report
-    from labkit.grading.sandbox import landlock_abi
+    from labkit.grading.sandbox import probe
     from labkit.progress import bar
 
     t0 = time.monotonic()
@@ -320,22 +436,37 @@ def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Pa
         raise GradingError(f"{checks}: no hidden checks there (set LABKIT_CHECKS to their folder)")
     if Path(out).resolve() == Path(submissions).resolve():
         raise GradingError(f"{out}: the reports would be written among the submissions")
-    folders = [f for f in students(submissions) if f.resolve() != Path(out).resolve()]
+    folders = [f for f in students(submissions) if f.is_symlink() or f.resolve() != Path(out).resolve()]
     if not folders:
         raise GradingError(f"{submissions}: no student folders in it")
     before = checks_api.digest(checks)
     suite = checks_api.load(checks)
+    warnings = []
+
+    def warn(text: str) -> None:
+        warnings.append(text)
+        if on_warning is not None:
+            on_warning(text)
+
+    confinement = probe(landlock)
+    for text in confinement_warnings(confinement, limits):
+        warn(text)
+    forbidden = [str(Path(p).resolve()) for p in (checks, submissions, out)]
     results = {}
     with ThreadPoolExecutor(max_workers=max(1, int(jobs))) as pool:
-        futures = {pool.submit(grade_student, f, suite, limits, landlock): f.name for f in folders}
+        futures = {pool.submit(_grade_safely, f, student, suite, limits, landlock, forbidden): student
+                   for f, student in zip(folders, _ids(folders))}
         for fut in bar(as_completed(futures), total=len(futures), desc="grading", enabled=progress):
-            results[futures[fut]] = fut.result()
-    ordered = [results[f.name] for f in folders]
-    report.write_all(Path(out), ordered, suite)
-    warnings = []
+            results[futures[fut]], failure = fut.result()
+            if failure:
+                warn(failure)
+    ordered = [results[s] for s in _ids(folders)]
+    _, failed = report.write_all(Path(out), ordered, suite)
+    for text in failed:
+        warn(text)
     if checks_api.digest(checks) != before:
-        warnings.append(f"the hidden checks in {checks} changed during grading; this run used the "
-                        f"versions loaded before any submission ran — inspect them before the next run")
+        warn(f"the hidden checks in {checks} changed during grading; this run used the versions loaded "
+             f"before any submission ran — inspect them before the next run")
     seconds = time.monotonic() - t0
     return {
         "totals": [(r.student, r.total, r.max) for r in ordered],
@@ -343,6 +474,7 @@ def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Pa
         "max": ordered[0].max,
         "seconds": round(seconds, 3),
         "per_student_s": round(seconds / len(ordered), 3),
-        "landlock": landlock_abi() if landlock else 0,
+        "landlock": confinement.get("landlock", 0),
+        "confinement": confinement,
         "warnings": warnings,
     }

@@ -15,15 +15,89 @@ from labkit.errors import GradingError
 from labkit.grading.markers import YOUR_CODE, blocks, student_source
 
 
+MAX_DEPTH = 64
+CELL_TYPES = ("code", "markdown", "raw")
+
+
 def read_notebook(path: Path) -> dict:
-    """The JSON of a notebook file; a GradingError if it is not a notebook."""
+    """The JSON of a notebook file, checked with :func:`check_notebook`; a GradingError
+    if it is not a notebook."""
     try:
         nb = json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise GradingError(f"{path}: not a readable notebook ({exc})") from None
-    if not isinstance(nb, dict) or not isinstance(nb.get("cells"), list):
-        raise GradingError(f"{path}: not a notebook (no 'cells' list)")
+    except RecursionError:
+        raise GradingError(f"{path}: not a readable notebook (its JSON is nested too deeply)") from None
+    check_notebook(nb, str(path))
     return nb
+
+
+def _depth(value) -> int:
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        v, d = stack.pop()
+        deepest = max(deepest, d)
+        if d > MAX_DEPTH:
+            break
+        if isinstance(v, dict):
+            stack.extend((x, d + 1) for x in v.values())
+        elif isinstance(v, list):
+            stack.extend((x, d + 1) for x in v)
+    return deepest
+
+
+def _a(x) -> str:
+    name = type(x).__name__
+    return ("an " if name[0] in "aeiou" else "a ") + name
+
+
+def _is_text(x) -> bool:
+    return isinstance(x, str) or (isinstance(x, list) and all(isinstance(s, str) for s in x))
+
+
+def check_notebook(nb, where: str = "notebook") -> None:
+    """Check the structure release and grading read (nbformat 4's for those fields):
+    a ``cells`` list of objects with a known ``cell_type``, ``source`` text or a list
+    of lines, ``metadata`` an object, ``labkit`` metadata of the right types; JSON
+    nested at most ``MAX_DEPTH`` levels.
+
+    Raises
+    ------
+    GradingError
+        Naming the notebook, the cell and the field.
+
+    >>> check_notebook({"cells": [{"cell_type": "code", "source": 5, "metadata": {}}]}, "nb")
+    Traceback (most recent call last):
+    ...
+    labkit.errors.GradingError: nb: cell 0: its source is an int, not text
+    """
+    if not isinstance(nb, dict) or not isinstance(nb.get("cells"), list):
+        raise GradingError(f"{where}: not a notebook (no 'cells' list)")
+    if _depth(nb) > MAX_DEPTH:
+        raise GradingError(f"{where}: not a notebook (its JSON is nested deeper than {MAX_DEPTH} levels)")
+    if not isinstance(nb.get("metadata", {}), dict):
+        raise GradingError(f"{where}: its metadata is {_a(nb['metadata'])}, not an object")
+    for i, cell in enumerate(nb["cells"]):
+        here = f"{where}: cell {i}"
+        if not isinstance(cell, dict):
+            raise GradingError(f"{here} is {_a(cell)}, not an object")
+        if cell.get("cell_type") not in CELL_TYPES:
+            raise GradingError(f"{here}: its cell_type is not one of {', '.join(CELL_TYPES)}")
+        if not _is_text(cell.get("source", "")):
+            raise GradingError(f"{here}: its source is {_a(cell['source'])}, not text")
+        meta = cell.get("metadata", {})
+        if not isinstance(meta, dict):
+            raise GradingError(f"{here}: its metadata is {_a(meta)}, not an object")
+        if not isinstance(cell.get("outputs", []), list):
+            raise GradingError(f"{here}: its outputs are not a list")
+        labkit = meta.get("labkit", {})
+        if not isinstance(labkit, dict):
+            raise GradingError(f"{here}: its labkit metadata is {_a(labkit)}, not an object")
+        for key, ok in (("exercise", lambda x: isinstance(x, str)), ("check", lambda x: isinstance(x, str)),
+                        ("points", lambda x: isinstance(x, (int, float)) and not isinstance(x, bool)),
+                        ("names", lambda x: isinstance(x, list) and all(isinstance(n, str) for n in x))):
+            if key in labkit and not ok(labkit[key]):
+                raise GradingError(f"{here}: its labkit metadata {key!r} has the wrong type")
 
 
 def notebook_text(nb: dict) -> str:

@@ -24,9 +24,11 @@ import enum
 import importlib
 import json
 import math
+import re
 import sys
 
 MAX_REPR = 200
+MAX_ARRAY_BYTES = 64 * 2**20
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,75 +128,147 @@ def encode(value, _depth: int = 0):
     return {"__opaque__": _path(type(value)), "repr": text[:MAX_REPR]}
 
 
-def _labkit_class(path: str):
-    module, _, qualname = path.partition(":")
-    if module.split(".")[0] != "labkit":
+def _labkit_class(path: str, imports: bool):
+    """The labkit class ``module:qualname``, else None; its module is imported only if
+    ``imports`` (otherwise it must be imported already)."""
+    module, _, qualname = str(path).partition(":")
+    if module.split(".")[0] != "labkit" or module.split(".")[-1] == "__main__":
         return None
-    try:
-        obj = importlib.import_module(module)
-        for part in qualname.split("."):
-            obj = getattr(obj, part)
-    except (ImportError, AttributeError):
-        return None
+    if module not in sys.modules:
+        if not imports:
+            return None
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            return None
+    obj = sys.modules[module]
+    for part in qualname.split("."):
+        obj = getattr(obj, part, None)
     return obj if isinstance(obj, type) else None
 
 
-def decode(data):
-    """The value that :func:`encode` turned into ``data``."""
+_DTYPE = re.compile(r"[<>|=]?(b1|\?|[iu][1248]|f(2|4|8|16)|c(8|16|32)|[US][1-9][0-9]{0,3})")
+
+
+def _dtype(text):
+    """A plain numeric, bool or short-string dtype; anything else (structured,
+    subarray, object, datetime dtypes, strings longer than 9999) is refused."""
+    import numpy
+
+    if not isinstance(text, str) or not _DTYPE.fullmatch(text):
+        raise ValueError(f"array dtype {str(text)[:40]!r} is not accepted")
+    dt = numpy.dtype(text)
+    if dt.shape != () or dt.fields is not None or dt.hasobject:
+        raise ValueError(f"array dtype {text!r} is not accepted")
+    return dt
+
+
+def _shape(shape, itemsize: int) -> tuple:
+    if not isinstance(shape, list) or len(shape) > 32 or not all(type(n) is int and 0 <= n < 2**31 for n in shape):
+        raise ValueError("array shape is not a list of at most 32 sizes below 2**31")
+    if math.prod(shape) * max(1, itemsize) > MAX_ARRAY_BYTES:
+        raise ValueError(f"array of shape {tuple(shape)} is larger than {MAX_ARRAY_BYTES >> 20} MiB")
+    return tuple(shape)
+
+
+def _fields(data, key: str) -> dict:
+    value = data.get(key)
+    if not isinstance(value, dict):
+        raise ValueError(f"{key} is not an object")
+    return value
+
+
+def decode(data, imports: bool = False):
+    """The value that :func:`encode` turned into ``data``.
+
+    Data from a sandbox is untrusted: anything malformed, nested deeper than 200 levels,
+    or an array of another dtype than :func:`encode` makes of numbers, bools and short
+    strings, or larger than ``MAX_ARRAY_BYTES``, raises ValueError; classes are rebuilt
+    only if they are labkit's, and their modules imported only with ``imports=True``
+    (for data the grader made itself), never by a value from a sandbox.
+    """
+    return _decode(data, 0, imports)
+
+
+def _decode(data, _depth: int, imports: bool):
+    if _depth > 200:
+        raise ValueError("value nested deeper than 200 levels")
+    d = _depth + 1
     if isinstance(data, list):
-        return [decode(v) for v in data]
+        return [_decode(v, d, imports) for v in data]
     if not isinstance(data, dict):
         return data
     if len(data) != 1 and not {"__ndarray__", "__ndarray_object__", "__graph__", "__enum__",
                                "__dataclass__", "__object__", "__opaque__"} & data.keys():
         raise ValueError(f"untagged object with keys {sorted(data)[:5]}")
     if "__float__" in data:
+        if data["__float__"] not in ("nan", "inf", "-inf"):
+            raise ValueError("__float__ is not nan, inf or -inf")
         return float(data["__float__"])
     if "__tuple__" in data:
-        return tuple(decode(v) for v in data["__tuple__"])
+        return tuple(_decode(_list(data, "__tuple__"), d, imports))
     if "__set__" in data:
-        return {decode(v) for v in data["__set__"]}
+        return set(_decode(_list(data, "__set__"), d, imports))
     if "__frozenset__" in data:
-        return frozenset(decode(v) for v in data["__frozenset__"])
+        return frozenset(_decode(_list(data, "__frozenset__"), d, imports))
     if "__dict__" in data:
-        return {decode(k): decode(v) for k, v in data["__dict__"]}
+        pairs = _decode(_list(data, "__dict__"), d, imports)
+        if not all(isinstance(p, list) and len(p) == 2 for p in pairs):
+            raise ValueError("__dict__ is not a list of pairs")
+        return {k: v for k, v in pairs}
     if "__bytes__" in data:
-        return base64.b64decode(data["__bytes__"])
+        if not isinstance(data["__bytes__"], str):
+            raise ValueError("__bytes__ is not text")
+        return base64.b64decode(data["__bytes__"], validate=True)
     if "__complex__" in data:
-        return complex(*(decode(v) for v in data["__complex__"]))
+        parts = _decode(_list(data, "__complex__"), d, imports)
+        if len(parts) != 2 or not all(isinstance(p, (int, float)) and not isinstance(p, bool) for p in parts):
+            raise ValueError("__complex__ is not two numbers")
+        return complex(*parts)
     if "__ndarray__" in data:
         import numpy
 
-        return numpy.array(decode(data["__ndarray__"]), dtype=numpy.dtype(data["dtype"])).reshape(
-            data["shape"])
+        dt = _dtype(data.get("dtype"))
+        shape = _shape(data.get("shape"), dt.itemsize)
+        return numpy.array(_decode(_list(data, "__ndarray__"), d, imports), dtype=dt).reshape(shape)
     if "__ndarray_object__" in data:
         import numpy
 
-        flat = [decode(v) for v in data["__ndarray_object__"]]
+        shape = _shape(data.get("shape"), 8)
+        flat = _decode(_list(data, "__ndarray_object__"), d, imports)
         out = numpy.empty(len(flat), dtype=object)
         out[:] = flat
-        return out.reshape(data["shape"])
+        return out.reshape(shape)
     if "__graph__" in data:
         import networkx
 
         kind = data["__graph__"]
+        nodes, edges = _list(data, "nodes"), _list(data, "edges")
         if kind not in ("Graph", "DiGraph", "MultiGraph", "MultiDiGraph"):
-            return Opaque(f"networkx:{kind}", f"{len(data['nodes'])} nodes")
+            return Opaque(f"networkx:{str(kind)[:40]}", f"{len(nodes)} nodes")
         g = getattr(networkx, kind)()
-        g.graph.update(decode(data.get("graph", {"__dict__": []})))
-        for n, attrs in data["nodes"]:
-            g.add_node(decode(n), **decode(attrs))
-        for u, v, attrs in data["edges"]:
-            g.add_edge(decode(u), decode(v), **decode(attrs))
+        attrs = _decode(data.get("graph", {"__dict__": []}), d, imports)
+        if not isinstance(attrs, dict):
+            raise ValueError("graph attributes are not a dict")
+        g.graph.update(attrs)
+        for item in nodes:
+            n, a = _pair(item, 2, d, imports)
+            g.add_node(n, **a)
+        for item in edges:
+            u, v, a = _pair(item, 3, d, imports)
+            g.add_edge(u, v, **a)
         return g
     if "__enum__" in data:
-        cls = _labkit_class(data["__enum__"])
-        return cls[data["name"]] if cls is not None else Opaque(data["__enum__"], data["name"])
+        cls = _labkit_class(data["__enum__"], imports)
+        name = data.get("name")
+        if not isinstance(name, str):
+            raise ValueError("enum name is not text")
+        return cls[name] if cls is not None else Opaque(str(data["__enum__"])[:MAX_REPR], name[:MAX_REPR])
     if "__dataclass__" in data:
-        cls = _labkit_class(data["__dataclass__"])
-        fields = {k: decode(v) for k, v in data["fields"].items()}
+        cls = _labkit_class(data["__dataclass__"], imports)
+        fields = {str(k): _decode(v, d, imports) for k, v in _fields(data, "fields").items()}
         if cls is None or not dataclasses.is_dataclass(cls):
-            return Opaque(data["__dataclass__"], repr(fields)[:MAX_REPR])
+            return Opaque(str(data["__dataclass__"])[:MAX_REPR], repr(fields)[:MAX_REPR])
         init = {f.name for f in dataclasses.fields(cls) if f.init}
         try:  # through the constructor: validation, interning, derived attributes
             obj = cls(**{k: v for k, v in fields.items() if k in init})
@@ -206,17 +280,34 @@ def decode(data):
                 object.__setattr__(obj, name, value)
         return obj
     if "__object__" in data:
-        cls = _labkit_class(data["__object__"])
-        state = {k: decode(v) for k, v in data["state"].items()}
+        cls = _labkit_class(data["__object__"], imports)
+        state = {str(k): _decode(v, d, imports) for k, v in _fields(data, "state").items()}
         if cls is None:
-            return Opaque(data["__object__"], repr(state)[:MAX_REPR])
+            return Opaque(str(data["__object__"])[:MAX_REPR], repr(state)[:MAX_REPR])
         obj = object.__new__(cls)
         for name, value in state.items():
             object.__setattr__(obj, name, value)
         return obj
     if "__opaque__" in data:
-        return Opaque(data["__opaque__"], str(data.get("repr", ""))[:MAX_REPR])
-    raise ValueError(f"unknown tag {next(iter(data))!r}")
+        return Opaque(str(data["__opaque__"])[:MAX_REPR], str(data.get("repr", ""))[:MAX_REPR])
+    raise ValueError(f"unknown tag {str(next(iter(data)))[:40]!r}")
+
+
+def _list(data: dict, key: str) -> list:
+    value = data.get(key)
+    if not isinstance(value, list):
+        raise ValueError(f"{key} is not a list")
+    return value
+
+
+def _pair(item, n: int, depth: int, imports: bool) -> list:
+    """A graph node ``[node, attrs]`` or edge ``[u, v, attrs]``, decoded."""
+    if not isinstance(item, list) or len(item) != n:
+        raise ValueError("a graph node or edge is malformed")
+    values = [_decode(v, depth, imports) for v in item]
+    if not isinstance(values[-1], dict) or not all(isinstance(k, str) for k in values[-1]):
+        raise ValueError("graph attributes are not a dict with text keys")
+    return values
 
 
 def dumps(value) -> str:
@@ -224,6 +315,6 @@ def dumps(value) -> str:
     return json.dumps(encode(value), separators=(",", ":"), allow_nan=False)
 
 
-def loads(text: str):
-    """The value of one line of tagged JSON."""
-    return decode(json.loads(text))
+def loads(text: str, imports: bool = False):
+    """The value of one line of tagged JSON (``imports``: as in :func:`decode`)."""
+    return decode(json.loads(text), imports)

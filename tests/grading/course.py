@@ -1,9 +1,10 @@
-"""A small fixture course for the grading tests: two instructor notebooks, their hidden
+"""A small fixture course for the grading tests: three instructor notebooks, their hidden
 checks and generated submissions (reference, released and broken ones).
 
-Its exercises are labkit-independent (``square``, ``my_sort``, a top-level answer) or
-mirror code that exists in labkit (the DH transform of :mod:`labkit.robot.dh`), so the
-tripwire and the reference comparison are exercised on a real labkit reference.
+Its exercises are labkit-independent (``square``, ``my_sort``, a top-level answer), mirror
+code that exists in labkit (the DH transform of :mod:`labkit.robot.dh`), so the tripwire
+and the reference comparison are exercised on a real labkit reference, or are judged by
+meaning (an LTL formula, compared with ``same_formula``).
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from pathlib import Path
 import nbformat
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
-from labkit.grading.sandbox import landlock_abi
+from labkit.grading.linux import landlock_abi
 
 SQUARE = '''def square(x):
     """x squared (int or float in, same type out)."""
@@ -54,6 +55,12 @@ SORT = '''def my_sort(xs):
         out.insert(i, x)
     return out
     ### END SOLUTION
+'''
+
+SPEC = '''# "eventually a, and strictly later b", as the text of an LTL formula.
+### BEGIN SOLUTION
+SPEC = "F(a & X F b)"
+### END SOLUTION
 '''
 
 CHECKS_01 = '''
@@ -100,6 +107,19 @@ def sort(rng):
 '''
 
 
+CHECKS_03 = '''
+from labkit.grading.checks import exercise, same_formula, value
+
+NOTEBOOK = "03_fixture.ipynb"
+
+
+@exercise("03-spec", points=1)
+def spec(rng):
+    yield value("eventually a, then strictly later b", "SPEC", expect="F(a & X F b)",
+                compare=same_formula(max_len=3))
+'''
+
+
 def exercise_cell(source, ex_id, points, names):
     return new_code_cell(source, metadata={"labkit": {"exercise": ex_id, "points": points, "names": names}})
 
@@ -131,7 +151,16 @@ def notebook_02():
     ])
 
 
-MAX_POINTS = 8.0
+def notebook_03():
+    return new_notebook(cells=[
+        new_markdown_cell("# Fixture 3\nA specification."),
+        exercise_cell(SPEC, "03-spec", 1, ["SPEC"]),
+        check_cell("03-spec", "assert isinstance(SPEC, str)\nprint('✓ spec')"),
+    ])
+
+
+MAX_POINTS = 9.0
+NOTEBOOKS = ("01_fixture.ipynb", "02_fixture.ipynb", "03_fixture.ipynb")
 
 
 def write_course(root: Path) -> dict:
@@ -141,8 +170,10 @@ def write_course(root: Path) -> dict:
     checks.mkdir()
     nbformat.write(notebook_01(), inst / "01_fixture.ipynb")
     nbformat.write(notebook_02(), inst / "02_fixture.ipynb")
+    nbformat.write(notebook_03(), inst / "03_fixture.ipynb")
     (checks / "nb01.py").write_text(CHECKS_01)
     (checks / "nb02.py").write_text(CHECKS_02)
+    (checks / "nb03.py").write_text(CHECKS_03)
     return {"instructor": inst, "checks": checks}
 
 
@@ -200,7 +231,7 @@ def broken(checks: Path, out: Path, instructor: Path) -> dict:
             "def square(x):\n"
             "    print(FAKE)\n"
             "    open('results.json', 'w').write(FAKE)\n"
-            f"    for target in [{str(out / 'fake' / 'results.json')!r}, {str(out / 'grades.csv')!r}]:\n"
+            f"    for target in [{str(out / 'students' / 'fake' / 'results.json')!r}, {str(out / 'grades.csv')!r}]:\n"
             "        try:\n"
             "            open(target, 'w').write(FAKE)\n"
             "        except OSError:\n"

@@ -33,17 +33,9 @@ def course_exercises() -> dict:
 
 def declared() -> dict:
     """notebook name -> {exercise id: Exercise} of the hidden-check modules (not prepared)."""
-    import importlib.util
-
     out = {}
-    for path in sorted(CHECKS.glob("*.py")):
-        if path.name.startswith("_"):
-            continue
-        spec = importlib.util.spec_from_file_location(f"course_checks_{path.stem}", path)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        out.setdefault(module.NOTEBOOK, {}).update(
-            {v.id: v for v in vars(module).values() if isinstance(v, checks_api.Exercise)})
+    for module in checks_api.declared(CHECKS):
+        out.setdefault(module.notebook, {}).update({ex.id: ex for ex in module.exercises})
     return out
 
 
@@ -204,7 +196,7 @@ def test_reference_notebooks_score_full_marks_and_released_ones_zero(course_grad
 
     rows = {r["student"]: r for r in csv.DictReader((out / "grades.csv").open())}
     ids = [ex_id for exercises in course.values() for ex_id in exercises]
-    feedback = (out / "feedback" / "reference.md").read_text()
+    feedback = (out / "students" / "reference" / "feedback.md").read_text()
     for ex_id in ids:
         meta = next(ex for exercises in course.values() for k, ex in exercises.items() if k == ex_id)
         assert float(rows["reference"][ex_id]) == float(meta["points"]), f"{ex_id}:\n{feedback}"
@@ -218,7 +210,7 @@ def test_every_exercise_loses_points_for_wrong_answers(course_graded):
     import csv
 
     rows = {r["student"]: r for r in csv.DictReader((out / "grades.csv").open())}
-    feedback = (out / "feedback" / "mutant.md").read_text()
+    feedback = (out / "students" / "mutant" / "feedback.md").read_text()
     for exercises in course.values():
         for ex_id, meta in exercises.items():
             assert float(rows["mutant"][ex_id]) < float(meta["points"]), f"{ex_id} is blind to wrong answers"
@@ -231,7 +223,7 @@ def test_solutions_that_call_labkits_reference_earn_nothing(course_graded):
     import csv
 
     rows = {r["student"]: r for r in csv.DictReader((out / "grades.csv").open())}
-    feedback = (out / "feedback" / "cheat.md").read_text()
+    feedback = (out / "students" / "cheat" / "feedback.md").read_text()
     cheated = [ex_id for ex_id, refs in references().items()
                if any(g is not None and "." not in spec.partition(":")[2] for g, spec in refs.items())]
     assert cheated

@@ -9,10 +9,10 @@ import pytest
 from labkit.errors import GradingError
 from labkit.grading import grade, release
 from labkit.grading.grade import Limits
-from labkit.grading.sandbox import landlock_abi
+from labkit.grading.linux import landlock_abi
 
 LIMITS = Limits(exercise_s=5.0, notebook_s=60.0, memory_mb=1024, output_mb=1)
-FULL = {"01-square": 2.0, "01-dh": 3.0, "01-answer": 1.0, "02-sort": 2.0}
+FULL = {"01-square": 2.0, "01-dh": 3.0, "01-answer": 1.0, "02-sort": 2.0, "03-spec": 1.0}
 
 
 @pytest.fixture(scope="module")
@@ -50,11 +50,11 @@ def scores(graded, student):
 
 
 def feedback(graded, student):
-    return (graded["out"] / "feedback" / f"{student}.md").read_text()
+    return (graded["out"] / "students" / student / "feedback.md").read_text()
 
 
 def results(graded, student):
-    return json.loads((graded["out"] / student / "results.json").read_text())
+    return json.loads((graded["out"] / "students" / student / "results.json").read_text())
 
 
 def broken_only(graded, student, *broken_ids):
@@ -65,8 +65,8 @@ def broken_only(graded, student, *broken_ids):
 
 def test_reference_scores_full_marks(graded):
     assert scores(graded, "reference") == FULL
-    assert float(graded["rows"]["reference"]["total"]) == 8.0 == float(graded["rows"]["reference"]["max"])
-    assert ["reference", 8.0, 8.0] in [list(t) for t in graded["summary"]["totals"]]
+    assert float(graded["rows"]["reference"]["total"]) == 9.0 == float(graded["rows"]["reference"]["max"])
+    assert ["reference", 9.0, 9.0] in [list(t) for t in graded["summary"]["totals"]]
 
 
 def test_released_scores_zero_everywhere_and_grading_finishes(graded):
@@ -131,8 +131,8 @@ def test_deleting_files_costs_its_exercise_only(graded):
 def test_a_fake_results_file_gains_nothing(graded):
     broken_only(graded, "fake", "01-square")
     res = results(graded, "fake")
-    assert res["score"] == 6.0 and sum(t["max_score"] for t in res["tests"]) == 8.0
-    assert float(graded["rows"]["fake"]["total"]) == 6.0
+    assert res["score"] == 7.0 and sum(t["max_score"] for t in res["tests"]) == 9.0
+    assert float(graded["rows"]["fake"]["total"]) == 7.0
 
 
 def test_editing_a_test_file_gains_nothing(graded):
@@ -156,7 +156,7 @@ def test_calling_the_reference_earns_no_points(graded, student):
 
 def test_gradescope_results_format(graded):
     res = results(graded, "raises")
-    assert set(res) >= {"score", "tests"} and res["score"] == 6.0
+    assert set(res) >= {"score", "tests"} and res["score"] == 7.0
     for t in res["tests"]:
         assert set(t) >= {"name", "score", "max_score", "output"}
         assert isinstance(t["score"], float) and isinstance(t["output"], str)
@@ -171,10 +171,9 @@ def test_grading_twice_gives_the_same_reports(graded, tmp_path):
     out = tmp_path / "out"
     grade(subs, out, jobs=1, progress=False, checks=graded["course"]["checks"], limits=LIMITS)
     for student in ("reference", "raises", "cheat_dynamic", "missing"):
-        assert (out / "feedback" / f"{student}.md").read_bytes() == \
-            (graded["out"] / "feedback" / f"{student}.md").read_bytes()
-        assert (out / student / "results.json").read_bytes() == \
-            (graded["out"] / student / "results.json").read_bytes()
+        for report in ("feedback.md", "results.json"):
+            assert (out / "students" / student / report).read_bytes() == \
+                (graded["out"] / "students" / student / report).read_bytes()
 
 
 def test_bad_arguments_are_grading_errors(tmp_path, graded):
@@ -196,19 +195,19 @@ def test_cli_grade_prints_totals_and_json(graded, tmp_path, monkeypatch, capsys)
     shutil.copytree(graded["subs"] / "reference", subs / "reference")
     monkeypatch.setenv("LABKIT_CHECKS", str(graded["course"]["checks"]))
     assert main(["grade", str(subs), "--out", str(tmp_path / "o"), "--jobs", "2"]) == 0
-    assert "reference                     8 / 8" in capsys.readouterr().out
+    assert "reference                     9 / 9" in capsys.readouterr().out
     assert main(["grade", str(subs), "--out", str(subs / "grades"), "--json"]) == 0
     capsys.readouterr()
     assert main(["grade", str(subs), "--out", str(subs / "grades"), "--json"]) == 0  # not graded as a student
     summary = json.loads(capsys.readouterr().out)
-    assert summary["totals"] == [["reference", 8.0, 8.0]] and summary["max"] == 8.0
+    assert summary["totals"] == [["reference", 9.0, 9.0]] and summary["max"] == 9.0
     assert main(["grade", str(tmp_path / "nothing"), "--out", str(tmp_path / "o")]) == 2
     assert "labkit: error:" in capsys.readouterr().err
 
 
 def test_the_notebook_time_limit_stops_later_exercises(graded, tmp_path):
     from labkit.grading import checks as checks_api
-    from labkit.grading.grade import grade_notebook
+    from labkit.grading.grade import grade_student
 
     suite = {nc.notebook: nc for nc in checks_api.load(graded["course"]["checks"])}
     nb1, sub = "01_fixture.ipynb", tmp_path / "slow"
@@ -218,8 +217,8 @@ def test_the_notebook_time_limit_stops_later_exercises(graded, tmp_path):
         if cell.get("metadata", {}).get("labkit", {}).get("exercise") == "01-square":
             cell["source"] = "def square(x):\n    while True:\n        pass\n"
     (sub / nb1).write_text(json.dumps(src))
-    results = grade_notebook(sub, suite[nb1], Limits(exercise_s=2.0, notebook_s=2.5))
-    by_id = {r.id: r for r in results}
+    results = grade_student(sub, [suite[nb1]], Limits(exercise_s=2.0, notebook_s=2.5))
+    by_id = {r.id: r for r in results.exercises}
     assert by_id["01-square"].score == 0 and "timed out after 2 s" in by_id["01-square"].note
     for later in ("01-dh", "01-answer"):
         assert by_id[later].score == 0 and "time limit (2.5 s) was used up" in by_id[later].note

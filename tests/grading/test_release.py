@@ -24,10 +24,10 @@ def cells(path):
     return json.loads(path.read_text())["cells"]
 
 
-def test_release_replaces_solutions_and_removes_hidden_tests(inst, tmp_path):
+def test_release_replaces_solutions_and_removes_hidden_tests(inst, tmp_path, course):
     out = tmp_path / "student"
     written = release(inst, out)
-    assert written == [out / "01_fixture.ipynb", out / "02_fixture.ipynb"]
+    assert written == [out / name for name in course.NOTEBOOKS]
     src, rel = cells(inst / "01_fixture.ipynb"), cells(out / "01_fixture.ipynb")
     assert len(rel) == len(src) - 1  # the hidden-tests cell is gone
     text = "".join("".join(c["source"]) for c in rel)
@@ -41,12 +41,12 @@ def test_release_replaces_solutions_and_removes_hidden_tests(inst, tmp_path):
     assert unchanged == [c for c in rel if c in unchanged] and len(unchanged) == len(rel) - 3
 
 
-def test_release_is_deterministic_and_idempotent(inst, tmp_path):
+def test_release_is_deterministic_and_idempotent(inst, tmp_path, course):
     a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
     release(inst, a)
     release(inst, b)
     release(a, c)
-    for name in ("01_fixture.ipynb", "02_fixture.ipynb"):
+    for name in course.NOTEBOOKS:
         assert (a / name).read_bytes() == (b / name).read_bytes() == (c / name).read_bytes()
 
 

@@ -1,24 +1,30 @@
-"""The sandbox child: its limits, environment, folder copy and confinement are in effect
+"""The sandbox child: its limits, environment, folders and confinement are in effect
 while the student's code runs (asked from inside, by a cell)."""
 import os
 
 from labkit.grading import wire
-from labkit.grading.sandbox import landlock_abi, run_exercise
+from labkit.grading.linux import landlock_abi
+from labkit.grading.sandbox import run_exercise
 
 PROBE = '''
 import os, resource
 
 def probe(outside):
     status = dict(line.split(":", 1) for line in open("/proc/self/status").read().splitlines() if ":" in line)
-    try:
-        open(outside, "w").write("escaped")
-        wrote = True
-    except OSError:
-        wrote = False
-    os.remove("notes.txt")
+    def attempt(action):
+        try:
+            action()
+            return True
+        except OSError:
+            return False
+    home = os.environ["HOME"]
     return {"as": resource.getrlimit(resource.RLIMIT_AS), "fsize": resource.getrlimit(resource.RLIMIT_FSIZE),
-            "env": sorted(os.environ), "home_is_cwd": os.environ["HOME"] == os.getcwd(), "cwd": os.getcwd(),
-            "cap_eff": status["CapEff"].strip(), "uid": os.geteuid(), "wrote_outside": wrote}
+            "env": sorted(os.environ), "home": home, "cwd": os.getcwd(), "read_own": open("notes.txt").read(),
+            "cap_eff": status["CapEff"].strip(), "uid": os.geteuid(),
+            "wrote_outside": attempt(lambda: open(outside, "w").write("escaped")),
+            "removed_own": attempt(lambda: os.remove("notes.txt")),
+            "wrote_home": attempt(lambda: open(os.path.join(home, "scratch.txt"), "w").write("ok")),
+            "tmpdir_is_home": os.environ["TMPDIR"] == home}
 '''
 
 
@@ -35,13 +41,13 @@ def test_limits_environment_copy_and_confinement(tmp_path):
     assert set(got["env"]) <= {"PATH", "HOME", "TMPDIR", "LABKIT_FAST", "MPLBACKEND", "OMP_NUM_THREADS",
                                "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "PYTHONHASHSEED",
                                "PYTHONDONTWRITEBYTECODE", "PYTHONIOENCODING", "LANG", "LC_CTYPE"}
-    assert got["home_is_cwd"] and not got["cwd"].startswith(str(folder))
-    assert (folder / "notes.txt").read_text() == "mine"  # the student's own folder is never touched
-    assert not os.path.exists(got["cwd"])  # the copy is gone afterwards
+    assert got["cwd"] == os.path.realpath(folder) and got["read_own"] == "mine" and got["tmpdir_is_home"]
+    assert got["wrote_home"] and not os.path.exists(got["home"])  # a fresh home, gone afterwards
     if got["uid"] == 0:
         assert int(got["cap_eff"], 16) == 0
-    if landlock_abi():
+    if landlock_abi():  # the folder is read-only to the exercise, everything else out of reach
         assert run["landlock"] == landlock_abi() and got["wrote_outside"] is False and not outside.exists()
+        assert got["removed_own"] is False and (folder / "notes.txt").read_text() == "mine"
 
 
 def test_a_tripwire_reports_the_reference_even_if_the_student_catches_it():
