@@ -274,7 +274,7 @@ def _notebook(sub, name: str) -> tuple[dict | None, str]:
 def _grade_notebook(sub, loaded, checks, limits: Limits, landlock: bool, forbidden) -> list[ExerciseResult]:
     """Grade the exercises of one notebook (``loaded``: the notebook, or None and why)."""
     from labkit.grading.checks import labkit_imports, reference_uses
-    from labkit.grading.sandbox import run_exercise
+    from labkit.grading import sandbox as _sandbox
 
     nb, why = loaded
     if nb is None:
@@ -295,7 +295,7 @@ def _grade_notebook(sub, loaded, checks, limits: Limits, landlock: bool, forbidd
             out.append(_zero(prep, f"the notebook's time limit ({limits.notebook_s:g} s) was used up "
                                    f"by earlier exercises"))
             continue
-        run = run_exercise(source, prep.calls, exercise=ex.id, tripwires=ex.tripwires, folder=sub.work,
+        run = _sandbox.run_exercise(source, prep.calls, exercise=ex.id, tripwires=ex.tripwires, folder=sub.work,
                            preload=labkit_imports(source), forbidden=forbidden, timeout=timeout,
                            memory_mb=limits.memory_mb, output_mb=limits.output_mb,
                            processes=limits.processes, landlock=landlock)
@@ -417,7 +417,8 @@ def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Pa
     -------
     dict
         ``totals`` (list of ``(student, total, max)``), ``exercises``, ``max``,
-        ``seconds`` (wall time), ``per_student_s``, ``landlock`` (ABI used, 0 if none),
+        ``seconds`` (wall time), ``per_student_s``, ``slowest_exercise_s`` (the longest
+        sandbox run, limits included), ``landlock`` (ABI used, 0 if none),
         ``confinement`` (what the sandbox enabled), ``warnings``.
 
     Raises
@@ -474,6 +475,7 @@ def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Pa
         "max": ordered[0].max,
         "seconds": round(seconds, 3),
         "per_student_s": round(seconds / len(ordered), 3),
+        "slowest_exercise_s": round(max((e.seconds for r in ordered for e in r.exercises), default=0.0), 3),
         "landlock": confinement.get("landlock", 0),
         "confinement": confinement,
         "warnings": warnings,

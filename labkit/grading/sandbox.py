@@ -229,7 +229,8 @@ def _labkit_places() -> tuple[str, list[str]]:
 
 def read_rules(work: str, home: str, forbidden=()) -> list:
     """The Landlock rules of a runner: read the Python installation (``sys.path``, the
-    venv's ``pyvenv.cfg``), the system trees, labkit's assets and ``work``; read and
+    venv and its base installation, the interpreter), the system trees, labkit's assets
+    and ``work``; read and
     write ``home``; write ``/dev/null``. Nothing of ``forbidden`` (nor labkit's source
     or checkout) is readable unless it is one of those places itself."""
     from labkit.grading import linux
@@ -237,11 +238,11 @@ def read_rules(work: str, home: str, forbidden=()) -> list:
     secret, assets = _labkit_places()
     forbidden = sorted({os.path.realpath(f) for f in [*forbidden, *secret]})
     rules = []
-    trees = [p for p in sys.path if p and os.path.isdir(p)] + [p for p in SYSTEM_TREES if os.path.isdir(p)]
+    python = [sys.prefix, sys.base_prefix]  # the venv and the installation it was made from
+    trees = [p for p in [*sys.path, *python] if p and os.path.isdir(p)] + [p for p in SYSTEM_TREES if os.path.isdir(p)]
     for tree in dict.fromkeys(os.path.realpath(t) for t in trees):
         _grant(tree, linux.READ, forbidden, rules)
-    files = [p for p in sys.path if p and os.path.isfile(p)] + list(SYSTEM_FILES) \
-        + [os.path.join(sys.prefix, "pyvenv.cfg")]
+    files = [p for p in sys.path if p and os.path.isfile(p)] + list(SYSTEM_FILES) + [sys.executable]
     for f in dict.fromkeys(os.path.realpath(f) for f in files):
         if os.path.exists(f) and not any(_within(f, s) for s in forbidden):
             rules.append((f, linux.FsAccess.READ_FILE))

@@ -31,12 +31,16 @@ MAX_REPR = 200
 MAX_ARRAY_BYTES = 64 * 2**20
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, repr=False)
 class Opaque:
-    """A value of a class the grader does not rebuild: its class path and ``repr``."""
+    """A value of a class the grader does not rebuild: its class path and ``repr``
+    (which is also how it prints in feedback)."""
 
     cls: str
     repr: str
+
+    def __repr__(self) -> str:
+        return self.repr
 
     def __str__(self) -> str:
         return f"<{self.cls} {self.repr}>"
