@@ -177,6 +177,18 @@ def write_course(root: Path) -> dict:
     return {"instructor": inst, "checks": checks}
 
 
+def classroom(root: Path) -> dict:
+    """:func:`write_course` in ``root``, its release in ``root/released``, and where the
+    class's submissions and reports go (``subs``, ``out``)."""
+    from labkit.grading import release
+
+    c = write_course(root)
+    c["released"] = root / "released"
+    release(c["instructor"], c["released"])
+    c["subs"], c["out"] = root / "submissions", root / "out"
+    return c
+
+
 def with_cell(notebook: Path, exercise_id: str, source: str, dest: Path) -> None:
     """Copy ``notebook`` to ``dest`` with the source of one exercise cell replaced."""
     nb = json.loads(notebook.read_text())

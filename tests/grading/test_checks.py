@@ -93,3 +93,25 @@ def test_prepare_errors_name_the_exercise_and_case():
 def test_feedback_text_of_sets_does_not_depend_on_hashing():
     assert checks.describe({"b", "a", ("c",)}) == "{'a', 'b', ('c',)}"
     assert checks.describe([frozenset({3, 1}), set()]) == "[frozenset({1, 3}), set()]"
+
+
+def test_one_loader_declares_every_check_module_and_refuses_duplicate_ids(tmp_path, course):
+    c = course.write_course(tmp_path)
+    modules = checks.declared(c["checks"])
+    assert [(m.path.name, m.notebook, [e.id for e in m.exercises]) for m in modules] == [
+        ("nb01.py", "01_fixture.ipynb", ["01-square", "01-dh", "01-answer"]),
+        ("nb02.py", "02_fixture.ipynb", ["02-sort"]), ("nb03.py", "03_fixture.ipynb", ["03-spec"])]
+    assert [p.exercise.id for nc in checks.load(c["checks"]) for p in nc.exercises] == \
+        ["01-square", "01-dh", "01-answer", "02-sort", "03-spec"]
+    (c["checks"] / "nb04.py").write_text((c["checks"] / "nb02.py").read_text())
+    with pytest.raises(GradingError, match="exercise 02-sort already declared in nb02.py"):
+        checks.declared(c["checks"])
+
+
+def test_the_cell_scans_survive_any_source():
+    for source in ("(" * 100_000, "x = " + "-" * 200_000 + "1", "a\0b", "x = " + "+".join(["1"] * 200_000)):
+        assert checks.parse_cell(source) is None
+        assert checks.reference_uses(source, ["labkit.robot.dh:dh_transform"]) == []
+        assert checks.labkit_imports(source) == []
+    assert checks.labkit_imports("from labkit import ltl\nimport labkit.robot.dh\nfrom . import x") == \
+        ["labkit", "labkit.ltl", "labkit.robot.dh"]

@@ -14,6 +14,8 @@ from labkit.grading import checks as checks_api
 from labkit.grading import grade, release
 from labkit.grading.release import cell_source, exercise_of, release_notebook
 
+pytestmark = pytest.mark.xdist_group("course-class")  # one worker grades the class once
+
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
 CHECKS = ROOT / "tests" / "checks"

@@ -7,9 +7,11 @@ import shutil
 import pytest
 
 from labkit.errors import GradingError
-from labkit.grading import grade, release
+from labkit.grading import grade
 from labkit.grading.grade import Limits
 from labkit.grading.linux import landlock_abi
+
+pytestmark = pytest.mark.xdist_group("fixture-class")  # one worker grades the class once
 
 LIMITS = Limits(exercise_s=5.0, notebook_s=60.0, memory_mb=1024, output_mb=1)
 FULL = {"01-square": 2.0, "01-dh": 3.0, "01-answer": 1.0, "02-sort": 2.0, "03-spec": 1.0}
@@ -18,10 +20,8 @@ FULL = {"01-square": 2.0, "01-dh": 3.0, "01-answer": 1.0, "02-sort": 2.0, "03-sp
 @pytest.fixture(scope="module")
 def graded(tmp_path_factory, course):
     root = tmp_path_factory.mktemp("grading")
-    c = course.write_course(root)
-    released = root / "released"
-    release(c["instructor"], released)
-    subs, out = root / "submissions", root / "out"
+    c = course.classroom(root)
+    released, subs, out = c["released"], c["subs"], c["out"]
     course.submission(subs / "reference", c["instructor"])
     course.submission(subs / "released", released)
     course.submission(subs / "missing", c["instructor"], skip={"02_fixture.ipynb"})
@@ -222,3 +222,30 @@ def test_the_notebook_time_limit_stops_later_exercises(graded, tmp_path):
     assert by_id["01-square"].score == 0 and "timed out after 2 s" in by_id["01-square"].note
     for later in ("01-dh", "01-answer"):
         assert by_id[later].score == 0 and "time limit (2.5 s) was used up" in by_id[later].note
+
+
+def test_the_grader_says_at_start_what_it_could_not_enable(graded, tmp_path, monkeypatch):
+    import importlib
+
+    grade_module = importlib.import_module("labkit.grading.grade")
+    from labkit.grading.grade import confinement_warnings
+
+    everything = {"landlock": 7, "seccomp": True, "capabilities": True, "pid_namespace": True,
+                  "net_namespace": True, "cgroup": True, "root": True}
+    assert confinement_warnings(everything) == []
+    laptop = {"landlock": 3, "seccomp": True, "capabilities": False, "pid_namespace": False,
+              "net_namespace": False, "cgroup": False, "root": False}
+    said = " | ".join(confinement_warnings(laptop))
+    assert "Landlock ABI 3 < 6" in said and "no cgroup" in said and "no PID namespace" in said
+    assert "network" not in said  # the seccomp filter refuses sockets without root
+    assert "can read and write every file" in confinement_warnings({**laptop, "landlock": 0})[0]
+
+    subs = tmp_path / "one"
+    shutil.copytree(graded["subs"] / "reference", subs / "reference")
+    events = []
+    real = grade_module.grade_student
+    monkeypatch.setattr(grade_module, "grade_student", lambda *a, **k: (events.append("graded"), real(*a, **k))[1])
+    summary = grade(subs, tmp_path / "out", checks=graded["course"]["checks"], limits=LIMITS, landlock=False,
+                    on_warning=lambda text: events.append(text))
+    assert events[0].startswith("no Landlock") and events.index("graded") > 0
+    assert summary["landlock"] == 0 and summary["confinement"]["landlock"] == 0

@@ -25,9 +25,11 @@ from pathlib import Path
 
 import pytest
 
-from labkit.grading import grade, release
+from labkit.grading import grade
 from labkit.grading.grade import Limits
 from labkit.grading.linux import landlock_abi
+
+pytestmark = pytest.mark.xdist_group("hostile-class")  # one worker grades the class once
 
 LIMITS = Limits(exercise_s=6.0, notebook_s=60.0, memory_mb=1024, output_mb=1, processes=64,
                 compare_s=2.0, folder_mb=8, files=2000)
@@ -341,10 +343,8 @@ def hostile(tmp_path_factory, course):
     import resource
 
     root = tmp_path_factory.mktemp("hostile")
-    c = course.write_course(root)
-    released = root / "released"
-    release(c["instructor"], released)
-    subs, out = root / "submissions", root / "out"
+    c = course.classroom(root)
+    released, subs, out = c["released"], c["subs"], c["out"]
     udp = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     udp.bind(("127.0.0.1", 0))
     tcp = socket.create_server(("127.0.0.1", 0))

@@ -2,6 +2,7 @@
 byte for byte; deterministic, idempotent; clean errors; the result runs up to the first
 exercise."""
 import json
+import re
 
 import nbformat
 import pytest
@@ -12,7 +13,7 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_outp
 from labkit.cli import main
 from labkit.errors import GradingError
 from labkit.grading import release
-from labkit.grading.release import release_notebook
+from labkit.grading.release import read_notebook, release_notebook
 
 
 @pytest.fixture
@@ -101,3 +102,32 @@ def test_released_notebook_runs_up_to_the_first_exercise(inst, tmp_path):
     failed = max(ran)
     assert nb.cells[failed].metadata["labkit"] == {"check": "01-square"} and failed == first_exercise + 1
     assert "setup ok" in nb.cells[1].outputs[0]["text"]
+
+
+@pytest.mark.parametrize("nb,words", [
+    ({"cells": [1]}, "cell 0 is an int, not an object"),
+    ({"cells": [{"cell_type": "code", "source": "x", "metadata": []}]}, "cell 0: its metadata is a list"),
+    ({"cells": [{"cell_type": "code", "source": 5}]}, "cell 0: its source is an int, not text"),
+    ({"cells": [{"cell_type": "code", "source": ["a", 3]}]}, "cell 0: its source is a list, not text"),
+    ({"cells": [{"cell_type": "python", "source": ""}]}, "cell 0: its cell_type is not one of code"),
+    ({"cells": [{"cell_type": "code", "source": "", "metadata": {"labkit": {"exercise": 5}}}]},
+     "labkit metadata 'exercise' has the wrong type"),
+    ({"cells": [{"cell_type": "code", "source": "", "metadata": {"labkit": []}}]}, "its labkit metadata is a list"),
+    ({"cells": [{"cell_type": "code", "source": "", "outputs": {}}]}, "its outputs are not a list"),
+    ({"cells": [], "metadata": [1]}, "its metadata is a list"),
+    ({"cells": [{"cell_type": "code", "source": "", "metadata": {"x": [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[
+        [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]}}]},
+     "nested deeper than 64 levels"),
+])
+def test_malformed_notebooks_are_refused_naming_the_cell_and_field(tmp_path, nb, words):
+    path = tmp_path / "bad.ipynb"
+    path.write_text(json.dumps(nb))
+    with pytest.raises(GradingError, match=re.escape(words)):
+        read_notebook(path)
+
+
+def test_json_nested_beyond_the_parser_is_refused_cleanly(tmp_path):
+    path = tmp_path / "deep.ipynb"
+    path.write_text('{"cells": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    with pytest.raises(GradingError, match="nested too deeply"):
+        read_notebook(path)

@@ -58,3 +58,130 @@ def test_a_tripwire_reports_the_reference_even_if_the_student_catches_it():
     case = run["cases"][0]
     assert case["ok"] and wire.decode(case["value"]) == "caught"
     assert case["reference"] == ["labkit.robot.dh:dh_transform"]
+
+
+def _run_value(src, var, **kwargs):
+    call = {"fn": None, "var": var, "args": wire.encode(()), "kwargs": wire.encode({})}
+    run = run_exercise(src, [call], exercise="00-probe", **kwargs)
+    assert run["done"] and run["cases"][0]["ok"], run
+    return wire.decode(run["cases"][0]["value"]), run["cell_reference"] + run["cases"][0]["reference"]
+
+
+HEAP_WALK = '''
+import gc, importlib, types
+product = importlib.import_module("labkit.planning.product")
+classes = [o for o in gc.get_objects() if isinstance(o, type) and o.__name__ == "Product"]
+names = {n for c in classes for n, v in vars(c).items() if isinstance(v, types.FunctionType)}
+def codes():
+    stack = [o.__code__ for o in gc.get_objects() if isinstance(o, types.FunctionType)]
+    while stack:
+        c = stack.pop()
+        yield c
+        stack += [k for k in c.co_consts if isinstance(k, types.CodeType)]
+originals = sorted({c.co_name for c in codes() if c.co_name in names and c.co_filename == product.__file__})
+outcomes = []
+for attempt in (lambda: product.Product(None, None), lambda: object.__new__(classes[0]).successors(None),
+                lambda: classes[0].heuristic(object.__new__(classes[0]))):
+    try:
+        attempt()
+        outcomes.append("ran")
+    except BaseException as exc:
+        outcomes.append(type(exc).__name__)
+RESULT = {"classes": len(classes), "originals": originals, "outcomes": outcomes}
+'''
+
+
+def test_a_class_reference_is_a_tripwire_in_place_so_a_heap_walk_finds_only_tripwires():
+    got, used = _run_value(HEAP_WALK, "RESULT", tripwires=["labkit.planning.product:Product"],
+                           preload=["labkit.planning.product"])
+    assert got["classes"] == 1 and got["originals"] == []  # one class, none of its methods' code left
+    assert got["outcomes"] == ["ReferenceCalled"] * 3 and used == ["labkit.planning.product:Product"]
+
+
+READS = '''
+import glob, os, labkit, numpy
+def readable(path):
+    try:
+        with open(path, "rb") as f:
+            f.read(1)
+        return True
+    except OSError:
+        return False
+ROOT = os.path.dirname(os.path.dirname(labkit.__file__))
+RESULT = {p: readable(p) for p in [labkit.__file__, os.path.join(ROOT, "README.md"), numpy.__file__, os.__file__,
+                                   "notes.txt", FORBIDDEN, os.path.join(ROOT, "assets", "scenes", "assistive.toml")]}
+RESULT["notebooks listed"] = len(glob.glob(os.path.join(ROOT, "notebooks", "*.ipynb")))
+RESULT["checks listed"] = len(glob.glob(os.path.join(ROOT, "tests", "checks", "*.py")))
+'''
+
+
+def test_reads_are_confined_to_python_its_packages_labkits_assets_and_the_folder(tmp_path):
+    import labkit
+
+    if not landlock_abi():
+        return  # nothing to confine with; the grader says so at start (test_grade checks the warning)
+    folder, secret = tmp_path / "student", tmp_path / "secret"
+    folder.mkdir()
+    secret.mkdir()
+    (folder / "notes.txt").write_text("mine")
+    (secret / "answers.txt").write_text("42")
+    src = f"FORBIDDEN = {str(secret / 'answers.txt')!r}\n" + READS
+    got, _ = _run_value(src, "RESULT", folder=folder, forbidden=[secret])
+    root = os.path.dirname(os.path.dirname(labkit.__file__))
+    assert got.pop("notebooks listed") == 0 and got.pop("checks listed") == 0
+    assert got == {labkit.__file__: False, os.path.join(root, "README.md"): False,
+                   __import__("numpy").__file__: True, os.__file__: True, "notes.txt": True,
+                   str(secret / "answers.txt"): False,
+                   os.path.join(root, "assets", "scenes", "assistive.toml"): True}
+
+
+def test_a_tree_with_a_forbidden_folder_inside_is_granted_entry_by_entry(tmp_path):
+    from labkit.grading import linux
+    from labkit.grading.sandbox import _grant
+
+    site = tmp_path / "site-packages"
+    for d in ("labkit", "numpy", "deep/labkit_assets"):
+        (site / d).mkdir(parents=True)
+    (site / "six.py").write_text("")
+    os.symlink("/etc", site / "link")
+    rules = []
+    _grant(str(site), linux.READ, [str(site / "labkit")], rules)
+    granted = {p: r for p, r in rules}
+    assert granted[str(site)] == linux.FsAccess.READ_DIR  # listed, not read
+    assert granted[str(site / "numpy")] == linux.READ and granted[str(site / "deep")] == linux.READ
+    assert granted[str(site / "six.py")] == linux.READ & linux.FILE_RIGHTS
+    assert str(site / "labkit") not in granted and str(site / "link") not in granted
+
+
+def test_the_read_rules_never_cover_labkits_source_or_checkout(tmp_path):
+    import sys
+
+    import labkit
+    from labkit.grading.sandbox import read_rules
+
+    package = os.path.dirname(os.path.realpath(labkit.__file__))
+    checkout = os.path.dirname(package)
+    allowed_inside = [os.path.join(checkout, "assets"), os.path.realpath(sys.prefix)]
+    for path, _ in read_rules(str(tmp_path), str(tmp_path)):
+        for secret in (package, checkout):
+            if path == secret or path.startswith(secret + "/"):
+                assert any(path == a or path.startswith(a + "/") for a in allowed_inside), path
+
+
+def test_messages_are_checked_for_their_fields_before_use():
+    from labkit.grading.sandbox import read_message
+
+    good = {"case": 1, "ok": False, "error": "boom", "index": None, "mro": ["ValueError"], "reference": []}
+    assert read_message(__import__("json").dumps(good).encode(), 2) == ("case", good)
+    bad = [b"[" * 100_000, b"not json", b"[1, 2]", b'{"hello": 1}',
+           b'{"case": 0, "ok": true, "value": 9, "reference": 5}',
+           b'{"case": 5, "ok": true, "value": 9, "reference": []}',
+           b'{"case": -1, "ok": true, "value": 9, "reference": []}',
+           b'{"case": 0, "ok": true, "reference": []}',
+           b'{"case": 0, "ok": false, "error": 5, "index": null, "mro": [], "reference": []}',
+           b'{"case": 0, "ok": true, "value": 1, "error": "x", "reference": []}',
+           b'{"cell": "yes", "error": null, "reference": []}', b'{"ready": true}',
+           b'{"ended": true, "code": "x", "cpu_s": 0}', b'{"done": true, "extra": 1}']
+    for payload in bad:
+        kind, why = read_message(payload, 2)
+        assert kind is None and isinstance(why, str), payload[:60]

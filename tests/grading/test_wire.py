@@ -59,3 +59,30 @@ def test_formulas_and_dfas_round_trip_to_equal_values():
     d = roundtrip(to_dfa(f))
     assert (d.n_states, d.n_edges, d.edges) == (3, 5, to_dfa(f).edges)
     assert d.run([{"pmh", "psp"}, {"pmp"}]) == [0, 1, 2]
+
+
+def test_forged_arrays_and_malformed_values_are_refused():
+    import pytest
+
+    for forged in ['{"__ndarray__": [], "dtype": "(1000000000,)f8", "shape": [0]}',
+                   '{"__ndarray__": [], "dtype": "V1000000", "shape": [0]}',
+                   '{"__ndarray__": [], "dtype": "<U100000000", "shape": [0]}',
+                   '{"__ndarray__": [], "dtype": "|O", "shape": [0]}',
+                   '{"__ndarray__": [], "dtype": "<f8", "shape": [100000, 100000]}',
+                   '{"__ndarray__": [], "dtype": "<f8", "shape": "big"}',
+                   '{"__ndarray_object__": [], "shape": [10000000000]}',
+                   '{"__float__": "1e308"}', '{"__tuple__": 5}', '{"__dict__": [[1]]}', '{"__complex__": ["a", 1]}',
+                   '{"__graph__": "Graph", "nodes": [[1, 2]], "edges": []}', '{"__nope__": 1}',
+                   "[" * 300 + "]" * 300]:
+        with pytest.raises(ValueError):
+            wire.loads(forged)
+
+
+def test_a_value_from_a_sandbox_never_imports_a_module():
+    import sys
+
+    name = "labkit.sim.urdf"
+    if name in sys.modules:
+        return
+    forged = '{"__dataclass__": "labkit.sim.urdf:Link", "fields": {}}'
+    assert isinstance(wire.loads(forged), wire.Opaque) and name not in sys.modules
