@@ -24,9 +24,7 @@ hit.
 from __future__ import annotations
 
 import os
-import tempfile
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -315,6 +313,8 @@ def grade_student(folder: Path, suite, limits: Limits = Limits(), landlock: bool
     ``forbidden``: folders the exercises must not read even where they could read the
     tree around them (the hidden checks, the submissions, the reports).
     """
+    import tempfile  # here, not at the top: every sandbox process imports this package
+
     from labkit.grading import submission
     from labkit.grading.report import student_id
 
@@ -426,6 +426,8 @@ def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Pa
     GradingError
         No such folder, no student folder in it, or broken hidden checks.
     """
+    from concurrent.futures import ThreadPoolExecutor, as_completed  # (as tempfile above)
+
     from labkit.grading import checks as checks_api
     from labkit.grading import report
     from labkit.grading.sandbox import probe

@@ -16,14 +16,13 @@ from __future__ import annotations
 import ctypes
 import enum
 import os
-import platform
 import signal
 import struct
 import sys
 import time
 from pathlib import Path
 
-ARCH = platform.machine()
+ARCH = os.uname().machine if hasattr(os, "uname") else ""
 
 #: System call numbers of the calls used directly (libc has no wrapper for them), and
 #: of the calls the seccomp filter refuses, per architecture.

@@ -1,6 +1,6 @@
 """Run one exercise cell of an untrusted submission in a confined child process.
 
-The grader calls :func:`run_exercise`. It starts ``python -m labkit.grading.sandbox``
+The grader calls :func:`run_exercise`. It starts a Python process running :func:`main`
 with a scrubbed environment (``PATH``; ``HOME``/``TMPDIR`` = a fresh empty folder;
 ``LABKIT_FAST=1``, ``MPLBACKEND=Agg``, one BLAS thread, a fixed hash seed), in the
 student's folder (a copy the grader made, which the exercise may read but not
@@ -652,7 +652,7 @@ def run_exercise(source: str, calls: list, *, exercise: str, tripwires=(), folde
                    "cgroup": cgroup.procs_files if cgroup is not None else [], "limits": limits}
         t0 = time.monotonic()
         with open(os.path.join(tmp, "stdout"), "wb") as so, open(os.path.join(tmp, "stderr"), "wb") as se:
-            proc = subprocess.Popen([sys.executable, "-s", "-P", "-m", MODULE],
+            proc = subprocess.Popen([sys.executable, "-s", "-P", "-c", f"from {MODULE} import main; main()"],
                                     stdin=subprocess.PIPE, stdout=so, stderr=se, cwd=work, env=env,
                                     pass_fds=(w,), start_new_session=True, close_fds=True)
         os.close(w)
@@ -714,8 +714,3 @@ def probe(landlock: bool = True) -> dict:
     found["root"] = os.geteuid() == 0
     return found
 
-
-if __name__ == "__main__":
-    from labkit.grading import sandbox  # the module itself, not a second copy named __main__
-
-    sandbox.main()
