@@ -12,7 +12,7 @@ state-based acceptance ``Inf(0)`` (or ``t`` / ``f``), explicit labels, one initi
 state. Letters without an edge go to a new rejecting sink (Spot drops that sink).
 
 >>> from labkit.ltl import to_dfa
->>> text = to_dfa("F(a & X F b)").to_hoa()
+>>> text = to_hoa(to_dfa("F(a & X F b)"))
 >>> print(text)
 HOA: v1
 name: "F(a & X F b)"
@@ -40,8 +40,9 @@ from __future__ import annotations
 
 import re
 
-from labkit.errors import AutomatonError
-from labkit.ltl.syntax import FALSE, TRUE, And, Const, Formula, Not, Or, Prop, conj, disj, neg
+from labkit.errors import AutomatonError, LTLSyntaxError
+from labkit.ltl.automata import from_edges
+from labkit.ltl.syntax import FALSE, TRUE, And, Const, Formula, Not, Or, Prop, conj, disj, neg, parse
 
 __all__ = ["to_hoa", "from_hoa"]
 
@@ -209,8 +210,6 @@ def from_hoa(text: str):
     ...
     labkit.errors.AutomatonError: HOA line 3: missing 'Start:' header
     """
-    from labkit.ltl.automata import from_edges
-
     if not isinstance(text, str):
         raise AutomatonError("HOA input must be text")
     r = _Reader(text)
@@ -339,8 +338,6 @@ def from_hoa(text: str):
 def _parse_name(name):
     if name is None:
         return None
-    from labkit.errors import LTLSyntaxError
-    from labkit.ltl.syntax import parse
 
     try:
         return parse(name)
