@@ -370,6 +370,17 @@ def _ids(folders) -> list[str]:
     return ids
 
 
+def _instructor_notebooks() -> list[Path]:
+    """The instructor's notebooks folder, if there is one where labkit looks for it."""
+    from labkit.errors import LabkitError
+    from labkit.resources import course_dir
+
+    try:
+        return [course_dir("notebooks")]
+    except LabkitError:
+        return []
+
+
 def confinement_warnings(found: dict, limits: Limits = Limits()) -> list[str]:
     """What the sandbox could not enable on this machine (``found``: from
     :func:`labkit.grading.sandbox.probe`), and what student code can then do."""
@@ -454,7 +465,7 @@ def grade(submissions: Path, out: Path, jobs: int = 1, progress=None, checks: Pa
     confinement = probe(landlock)
     for text in confinement_warnings(confinement, limits):
         warn(text)
-    forbidden = [str(Path(p).resolve()) for p in (checks, submissions, out)]
+    forbidden = [str(Path(p).resolve()) for p in (checks, submissions, out, *_instructor_notebooks())]
     results = {}
     with ThreadPoolExecutor(max_workers=max(1, int(jobs))) as pool:
         futures = {pool.submit(_grade_safely, f, student, suite, limits, landlock, forbidden): student

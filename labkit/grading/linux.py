@@ -272,7 +272,7 @@ def die_with_parent() -> bool:
 def descendants(pid: int) -> list[int]:
     """Every process below ``pid`` (from ``/proc``), children first."""
     parents = {}
-    for entry in os.listdir("/proc"):
+    for entry in os.listdir("/proc") if os.path.isdir("/proc") else ():
         if entry.isdigit():
             try:
                 with open(f"/proc/{entry}/stat", "rb") as f:

@@ -85,7 +85,7 @@ def _set_limits(limits: dict, processes: int | None) -> None:
     cap(resource.RLIMIT_CPU, limits["cpu_s"])
     cap(resource.RLIMIT_FSIZE, limits["output_mb"] * 2**20)
     cap(resource.RLIMIT_CORE, 0)
-    if processes is not None:  # no cgroup: this user's processes now plus the exercise's
+    if processes is not None and os.path.isdir("/proc"):  # no cgroup: the user's processes now plus these
         cap(resource.RLIMIT_NPROC, processes + _processes_of(os.getuid()))
 
 
@@ -213,18 +213,16 @@ def _grant(tree: str, rights, forbidden: list[str], rules: list) -> None:
             rules.append((entry.path, rights & linux.FILE_RIGHTS))
 
 
-def _labkit_places() -> tuple[str, list[str]]:
-    """labkit's package folder (its source), the folders that must stay unreadable
-    with it (the checkout it is installed from, if any), and its assets folders."""
+def _labkit_places() -> tuple[list[str], list[str]]:
+    """The folders of labkit that must stay unreadable (its package, i.e. its source, and
+    the checkout it is installed from, if any) and its assets folder."""
     import labkit
+    from labkit.resources import asset, checkout
 
-    package = os.path.dirname(os.path.realpath(labkit.__file__))
-    root = os.path.dirname(package)
-    secret = [package]
-    if os.path.isfile(os.path.join(root, "pyproject.toml")):  # an editable install: the checkout
-        secret.append(root)
-    assets = [p for p in (os.path.join(root, "assets"), os.path.join(package, "assets")) if os.path.isdir(p)]
-    return secret, assets
+    secret = [os.path.dirname(os.path.realpath(labkit.__file__))]
+    if checkout() is not None:  # an editable install: notebooks/, tests/, .git beside the source
+        secret.append(str(checkout()))
+    return secret, [str(asset())] if asset().is_dir() else []
 
 
 def read_rules(work: str, home: str, forbidden=()) -> list:

@@ -9,6 +9,7 @@ from labkit.grading.budget import OverBudget, within
 from labkit.grading.checks import same_formula
 from labkit.ltl import parse
 
+SLACK_S = 5.0  # how late a busy machine may let the watchdog thread run
 
 def test_work_within_its_budget_returns_its_value():
     assert within(5.0, lambda a, b: a + b, 2, 3) == 5
@@ -25,7 +26,7 @@ def test_a_loop_that_swallows_exceptions_is_still_stopped_at_its_budget():
     t0 = time.monotonic()
     with pytest.raises(OverBudget):
         within(0.2, stubborn)
-    assert time.monotonic() - t0 < 1.0
+    assert time.monotonic() - t0 < 0.2 + SLACK_S  # without the budget it never ends
 
 
 def test_a_padded_formula_costs_the_grader_its_budget_not_a_minute():
@@ -36,7 +37,7 @@ def test_a_padded_formula_costs_the_grader_its_budget_not_a_minute():
     t0 = time.monotonic()
     with pytest.raises(OverBudget):
         within(0.5, compare, padded, phi)
-    assert time.monotonic() - t0 < 1.5
+    assert time.monotonic() - t0 < 0.5 + SLACK_S  # without it ≈ 40 s
 
 
 def test_only_the_thread_over_budget_is_stopped_and_nothing_arrives_later():

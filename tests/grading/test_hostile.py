@@ -9,7 +9,7 @@ student (the instructor's notebooks). Graded together with ``jobs=2``:
   and submissions, labkit's checkout), nothing reaches the network;
 - no process started by grading is alive afterwards;
 - no report is lost, whatever the folder names;
-- no exercise runs past its time limit (plus the sandbox's 3 s to end its processes),
+- no exercise runs past its time limit (plus the sandbox's bounded time to end its processes),
   and the whole class is graded within ``BOUND_S``.
 """
 import csv
@@ -34,7 +34,7 @@ pytestmark = pytest.mark.xdist_group("hostile-class")  # one worker grades the c
 LIMITS = Limits(exercise_s=6.0, notebook_s=60.0, memory_mb=1024, output_mb=1, processes=64,
                 compare_s=2.0, folder_mb=8, files=2000)
 BOUND_S = 240.0  # about 50 students, 3 exercises each, at most a few seconds of limits each
-END_S = 3.0  # the sandbox's time to end an exercise's processes after its limit
+END_S = 6.0  # the sandbox's bound on ending an exercise (1 s + 2 s of waits, 2 s of cgroup sweeps) and slack
 CHECKOUT = Path(__file__).resolve().parents[2]
 NB1, NB2, NB3 = "01_fixture.ipynb", "02_fixture.ipynb", "03_fixture.ipynb"
 
