@@ -271,8 +271,8 @@ def _notebook(sub, name: str) -> tuple[dict | None, str]:
 
 def _grade_notebook(sub, loaded, checks, limits: Limits, landlock: bool, forbidden) -> list[ExerciseResult]:
     """Grade the exercises of one notebook (``loaded``: the notebook, or None and why)."""
+    from labkit.grading import sandbox
     from labkit.grading.checks import labkit_imports, reference_uses
-    from labkit.grading import sandbox as _sandbox
 
     nb, why = loaded
     if nb is None:
@@ -293,10 +293,10 @@ def _grade_notebook(sub, loaded, checks, limits: Limits, landlock: bool, forbidd
             out.append(_zero(prep, f"the notebook's time limit ({limits.notebook_s:g} s) was used up "
                                    f"by earlier exercises"))
             continue
-        run = _sandbox.run_exercise(source, prep.calls, exercise=ex.id, tripwires=ex.tripwires, folder=sub.work,
-                           preload=labkit_imports(source), forbidden=forbidden, timeout=timeout,
-                           memory_mb=limits.memory_mb, output_mb=limits.output_mb,
-                           processes=limits.processes, landlock=landlock)
+        run = sandbox.run_exercise(source, prep.calls, exercise=ex.id, tripwires=ex.tripwires, folder=sub.work,
+                                   preload=labkit_imports(source), forbidden=forbidden, timeout=timeout,
+                                   memory_mb=limits.memory_mb, output_mb=limits.output_mb,
+                                   processes=limits.processes, landlock=landlock)
         budget_s -= run["seconds"]
         result = judge(prep, run, reference_uses(source, ex.tripwires), limits.compare_s)
         if note:
@@ -388,13 +388,13 @@ def confinement_warnings(found: dict, limits: Limits = Limits()) -> list[str]:
     abi = found.get("landlock", 0)
     if not abi:
         out.append("no Landlock on this system (or it was turned off): student code can read and write every "
-                   "file your user can (the hidden checks' inputs, labkit's source, other submissions, the "
-                   "reports) and signal your processes")
+                   "file your user can (the hidden checks, the instructor's notebooks, labkit's source, other "
+                   "submissions, the reports) and signal your processes")
     elif abi < 6:
         out.append(f"Landlock ABI {abi} < 6: student code can signal your other processes (the grader too)")
     if not found.get("seccomp") and not found.get("net_namespace"):
         out.append("no seccomp filter and no network namespace: student code can use the network"
-                   + (" (TCP only with Landlock ABI < 4)" if abi < 4 else " (UDP; TCP is refused by Landlock)"))
+                   + (" (UDP and Unix sockets; Landlock refuses TCP)" if abi >= 4 else ""))
     if not found.get("cgroup"):
         out.append(f"no cgroup (the grader needs to be root or to have a delegated cgroup): memory is capped "
                    f"per process ({limits.memory_mb} MiB each), not for an exercise's processes together, "

@@ -213,31 +213,31 @@ def _grant(tree: str, rights, forbidden: list[str], rules: list) -> None:
             rules.append((entry.path, rights & linux.FILE_RIGHTS))
 
 
-def _labkit_places() -> tuple[list[str], list[str]]:
-    """The folders of labkit that must stay unreadable (its package, i.e. its source, and
-    the checkout it is installed from, if any) and its assets folder."""
+def labkit_places() -> dict:
+    """Where labkit is: ``secret``, the folders that must stay unreadable (its package,
+    i.e. its source, and the checkout it is installed from, if any), and ``assets``."""
     import labkit
     from labkit.resources import asset, checkout
 
     secret = [os.path.dirname(os.path.realpath(labkit.__file__))]
     if checkout() is not None:  # an editable install: notebooks/, tests/, .git beside the source
         secret.append(str(checkout()))
-    return secret, [str(asset())] if asset().is_dir() else []
+    return {"secret": secret, "assets": [str(asset())] if asset().is_dir() else []}
 
 
-def read_rules(work: str, home: str, forbidden=()) -> list:
+def read_rules(work: str, home: str, forbidden=(), assets=()) -> list:
     """The Landlock rules of a runner: read the Python installation (``sys.path``, the
-    venv and its base installation, the interpreter), the system trees, labkit's assets
-    and ``work``; read and
-    write ``home``; write ``/dev/null``. Nothing of ``forbidden`` (nor labkit's source
-    or checkout) is readable unless it is one of those places itself."""
+    venv and its base installation, the interpreter), the system trees, ``assets`` and
+    ``work``; read and write ``home``; write ``/dev/null``. Nothing of ``forbidden``
+    (labkit's source and checkout among them) is readable unless it is one of those
+    places itself."""
     from labkit.grading import linux
 
-    secret, assets = _labkit_places()
-    forbidden = sorted({os.path.realpath(f) for f in [*forbidden, *secret]})
+    forbidden = sorted({os.path.realpath(f) for f in forbidden})
     rules = []
     python = [sys.prefix, sys.base_prefix]  # the venv and the installation it was made from
-    trees = [p for p in [*sys.path, *python] if p and os.path.isdir(p)] + [p for p in SYSTEM_TREES if os.path.isdir(p)]
+    trees = [p for p in [*sys.path, *python] if p and os.path.isdir(p)]
+    trees += [p for p in SYSTEM_TREES if os.path.isdir(p)]
     for tree in dict.fromkeys(os.path.realpath(t) for t in trees):
         _grant(tree, linux.READ, forbidden, rules)
     files = [p for p in sys.path if p and os.path.isfile(p)] + list(SYSTEM_FILES) + [sys.executable]
@@ -259,7 +259,7 @@ def _confine(request: dict) -> dict:
     if request["landlock"] and linux.landlock_abi():
         if threads != 1:  # Landlock and seccomp confine one thread and what it starts
             raise ConfinementError(f"the runner has {threads} threads before confining itself")
-        abi = linux.landlock(read_rules(os.getcwd(), request["home"], request["forbidden"]))
+        abi = linux.landlock(read_rules(os.getcwd(), request["home"], request["forbidden"], request["assets"]))
     seccomp = linux.no_sockets() if request["landlock"] else False
     return {"landlock": abi, "seccomp": seccomp, "capabilities": linux.drop_capabilities()}
 
@@ -639,6 +639,7 @@ def run_exercise(source: str, calls: list, *, exercise: str, tripwires=(), folde
                "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "PYTHONHASHSEED": "0",
                "PYTHONDONTWRITEBYTECODE": "1", "PYTHONIOENCODING": "utf-8", "LANG": "C.UTF-8"}
         nonce = secrets.token_hex(16)
+        places = labkit_places()
         limits = {"memory_mb": memory_mb, "output_mb": output_mb, "cpu_s": int(timeout) + 2,
                   "processes": processes}
         cgroup = linux.Cgroup.create(f"labkit-{nonce[:16]}", memory_mb * 2**20, processes)
@@ -646,7 +647,8 @@ def run_exercise(source: str, calls: list, *, exercise: str, tripwires=(), folde
         request = {"fd": w, "nonce": nonce, "exercise": exercise, "source": source, "calls": list(calls),
                    "tripwires": list(tripwires), "preload": list(preload), "landlock": landlock,
                    "namespaces": namespaces, "home": home,
-                   "forbidden": [str(f) for f in forbidden] + [os.path.dirname(tmp)],
+                   "forbidden": [str(f) for f in forbidden] + places["secret"] + [os.path.dirname(tmp)],
+                   "assets": places["assets"],
                    "cgroup": cgroup.procs_files if cgroup is not None else [], "limits": limits}
         t0 = time.monotonic()
         with open(os.path.join(tmp, "stdout"), "wb") as so, open(os.path.join(tmp, "stderr"), "wb") as se:

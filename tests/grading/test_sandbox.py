@@ -157,12 +157,14 @@ def test_the_read_rules_never_cover_labkits_source_or_checkout(tmp_path):
     import sys
 
     import labkit
-    from labkit.grading.sandbox import read_rules
+    from labkit.grading.sandbox import labkit_places, read_rules
 
     package = os.path.dirname(os.path.realpath(labkit.__file__))
     checkout = os.path.dirname(package)
+    places = labkit_places()
+    assert package in places["secret"] and os.path.join(checkout, "assets") in places["assets"]
     allowed_inside = [os.path.join(checkout, "assets"), os.path.realpath(sys.prefix)]
-    for path, _ in read_rules(str(tmp_path), str(tmp_path)):
+    for path, _ in read_rules(str(tmp_path), str(tmp_path), places["secret"], places["assets"]):
         for secret in (package, checkout):
             if path == secret or path.startswith(secret + "/"):
                 assert any(path == a or path.startswith(a + "/") for a in allowed_inside), path
