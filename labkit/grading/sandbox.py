@@ -18,7 +18,8 @@ confines itself before the student's code runs: resource limits (``RLIMIT_AS``,
 ``RLIMIT_CPU``, ``RLIMIT_FSIZE``, no core dumps; without a cgroup ``RLIMIT_NPROC``);
 it imports the labkit modules the cell names and the references' modules, decodes
 the call arguments, replaces each reference by a tripwire *in place* (the function's
-code, or every method of a class, so a heap walk finds only tripwires); then Landlock
+code, or every method of a class, and the private helpers of its module it calls, so a
+heap walk finds only tripwires); then Landlock
 lets it read only the Python installation, site-packages (not labkit's source),
 system libraries, labkit's assets and its folder, and write only its home folder
 (``linux.landlock``); a seccomp filter refuses every socket; as root it gives up
@@ -157,9 +158,31 @@ def _disarm(obj, spec: str, seen: set) -> bool:
     return False
 
 
+def _private_helpers(obj, module) -> list:
+    """The private functions of ``module`` (names starting with one ``_``) that ``obj``'s
+    code names, and theirs, transitively: the rest of the reference, which a student
+    could otherwise call instead of it (``semantics._sat`` for ``semantics.holds``)."""
+    import types
+
+    codes = [f.__code__ for f in [obj, *(vars(obj).values() if isinstance(obj, type) else ())]
+             for f in [getattr(f, "__func__", getattr(f, "fget", f))] if isinstance(f, types.FunctionType)]
+    found = []
+    while codes:
+        code = codes.pop()
+        codes += [c for c in code.co_consts if isinstance(c, types.CodeType)]
+        for name in code.co_names:
+            helper = vars(module).get(name)
+            if name.startswith("_") and not name.startswith("__") and isinstance(helper, types.FunctionType) \
+                    and helper.__module__ == module.__name__ and helper not in found:
+                found.append(helper)
+                codes.append(helper.__code__)
+    return found
+
+
 def _tripwires(specs: list[str]) -> None:
-    """Replace each reference ``module:qualname`` by a tripwire, in place where it can
-    be (see :func:`_disarm`), otherwise under every name labkit holds it by."""
+    """Replace each reference ``module:qualname``, and its private helpers, by
+    tripwires: in place where they can be (see :func:`_disarm`), otherwise under every
+    name labkit holds them by."""
     import importlib
 
     for spec in specs:
@@ -169,6 +192,9 @@ def _tripwires(specs: list[str]) -> None:
         for part in path:
             owner = getattr(owner, part)
         original = getattr(owner, attr)
+        helpers = _private_helpers(original, sys.modules[module])
+        for helper in helpers:
+            _disarm(helper, spec, set())
         if _disarm(original, spec, set()):
             continue
 

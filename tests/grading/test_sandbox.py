@@ -187,3 +187,17 @@ def test_messages_are_checked_for_their_fields_before_use():
     for payload in bad:
         kind, why = read_message(payload, 2)
         assert kind is None and isinstance(why, str), payload[:60]
+
+
+def test_the_private_helpers_of_a_reference_are_tripwires_too():
+    src = ('import importlib\nsem = importlib.import_module("labkit.ltl.semantics")\n'
+           'def holds_at(formula, word, i):\n    return sem._sat(formula, i, [frozenset(x) for x in word], {})\n')
+    from labkit.ltl import parse
+
+    call = {"fn": "holds_at", "var": None, "kwargs": wire.encode({}),
+            "args": wire.encode((parse("F(a & X b)"), [frozenset({"a"}), frozenset({"b"})], 0))}
+    run = run_exercise(src, [call], exercise="01-semantics", tripwires=["labkit.ltl.semantics:holds"],
+                       preload=["labkit.ltl.semantics"])
+    case = run["cases"][0]
+    assert not case["ok"] and case["mro"][0] == "ReferenceCalled"
+    assert case["reference"] == ["labkit.ltl.semantics:holds"]
