@@ -2,6 +2,7 @@
 byte for byte; deterministic, idempotent; clean errors; the result runs up to the first
 exercise."""
 import json
+import re
 
 import nbformat
 import pytest
@@ -12,7 +13,7 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_outp
 from labkit.cli import main
 from labkit.errors import GradingError
 from labkit.grading import release
-from labkit.grading.release import release_notebook
+from labkit.grading.release import read_notebook, release_notebook
 
 
 @pytest.fixture
@@ -24,10 +25,10 @@ def cells(path):
     return json.loads(path.read_text())["cells"]
 
 
-def test_release_replaces_solutions_and_removes_hidden_tests(inst, tmp_path):
+def test_release_replaces_solutions_and_removes_hidden_tests(inst, tmp_path, course):
     out = tmp_path / "student"
     written = release(inst, out)
-    assert written == [out / "01_fixture.ipynb", out / "02_fixture.ipynb"]
+    assert written == [out / name for name in course.NOTEBOOKS]
     src, rel = cells(inst / "01_fixture.ipynb"), cells(out / "01_fixture.ipynb")
     assert len(rel) == len(src) - 1  # the hidden-tests cell is gone
     text = "".join("".join(c["source"]) for c in rel)
@@ -41,12 +42,12 @@ def test_release_replaces_solutions_and_removes_hidden_tests(inst, tmp_path):
     assert unchanged == [c for c in rel if c in unchanged] and len(unchanged) == len(rel) - 3
 
 
-def test_release_is_deterministic_and_idempotent(inst, tmp_path):
+def test_release_is_deterministic_and_idempotent(inst, tmp_path, course):
     a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
     release(inst, a)
     release(inst, b)
     release(a, c)
-    for name in ("01_fixture.ipynb", "02_fixture.ipynb"):
+    for name in course.NOTEBOOKS:
         assert (a / name).read_bytes() == (b / name).read_bytes() == (c / name).read_bytes()
 
 
@@ -101,3 +102,32 @@ def test_released_notebook_runs_up_to_the_first_exercise(inst, tmp_path):
     failed = max(ran)
     assert nb.cells[failed].metadata["labkit"] == {"check": "01-square"} and failed == first_exercise + 1
     assert "setup ok" in nb.cells[1].outputs[0]["text"]
+
+
+@pytest.mark.parametrize("nb,words", [
+    ({"cells": [1]}, "cell 0 is an int, not an object"),
+    ({"cells": [{"cell_type": "code", "source": "x", "metadata": []}]}, "cell 0: its metadata is a list"),
+    ({"cells": [{"cell_type": "code", "source": 5}]}, "cell 0: its source is an int, not text"),
+    ({"cells": [{"cell_type": "code", "source": ["a", 3]}]}, "cell 0: its source is a list, not text"),
+    ({"cells": [{"cell_type": "python", "source": ""}]}, "cell 0: its cell_type is not one of code"),
+    ({"cells": [{"cell_type": "code", "source": "", "metadata": {"labkit": {"exercise": 5}}}]},
+     "labkit metadata 'exercise' has the wrong type"),
+    ({"cells": [{"cell_type": "code", "source": "", "metadata": {"labkit": []}}]}, "its labkit metadata is a list"),
+    ({"cells": [{"cell_type": "code", "source": "", "outputs": {}}]}, "its outputs are not a list"),
+    ({"cells": [], "metadata": [1]}, "its metadata is a list"),
+    ({"cells": [{"cell_type": "code", "source": "", "metadata": {"x": [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[
+        [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]}}]},
+     "nested deeper than 64 levels"),
+])
+def test_malformed_notebooks_are_refused_naming_the_cell_and_field(tmp_path, nb, words):
+    path = tmp_path / "bad.ipynb"
+    path.write_text(json.dumps(nb))
+    with pytest.raises(GradingError, match=re.escape(words)):
+        read_notebook(path)
+
+
+def test_json_nested_beyond_the_parser_is_refused_cleanly(tmp_path):
+    path = tmp_path / "deep.ipynb"
+    path.write_text('{"cells": ' + "[" * 100_000 + "]" * 100_000 + "}")
+    with pytest.raises(GradingError, match="nested too deeply"):
+        read_notebook(path)
