@@ -12,6 +12,7 @@ import importlib
 from pathlib import Path
 
 SOURCES = (
+    "labkit.viz",
     "labkit.ltl.draw",
     "labkit.planning.viz",
     "labkit.control.viz",

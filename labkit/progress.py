@@ -15,3 +15,29 @@ def bar(iterable=None, *, total=None, desc="", enabled=None):
     from tqdm.auto import tqdm
 
     return tqdm(iterable, total=total, desc=desc, leave=False)
+
+
+class stopwatch:
+    """A context manager that prints how long its block took, for notebook cells that run
+    for more than a few seconds (``⏱ Table 1 in 12.3 s``).
+
+    >>> with stopwatch("nothing"):
+    ...     pass  # doctest: +ELLIPSIS
+    ⏱ nothing in 0.0 s
+    """
+
+    def __init__(self, what: str = "done"):
+        self.what = what
+
+    def __enter__(self):
+        import time
+
+        self.start = time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        import time
+
+        self.seconds = time.perf_counter() - self.start
+        print(f"⏱ {self.what} in {self.seconds:.1f} s")
+        return False

@@ -13,6 +13,12 @@ still holds together (:func:`check_course`):
 - every exercise cell is self-contained (it uses no name it does not define or import:
   the grader runs it alone), is followed by its visible-check cell ``{"labkit":
   {"check": "NN-slug"}}``, and no later cell but its check uses the student's names;
+- every exercise has a heading ``### Exercise NN-slug (P points) — title`` in the markdown
+  above its cell, with the points of its metadata, and the notebook says, at or before its
+  first exercise, that the grader "runs each exercise cell alone";
+- every visible-check cell calls :func:`labkit.grading.visible.check` with its exercise id
+  and never stops the notebook (no ``assert`` or ``raise`` at its top level), and a cell
+  that calls ``check("NN-slug", ...)`` carries that check metadata;
 - every exercise has hidden checks with the same points, every graded name is in the
   cell's ``names``, and no hidden check is left without its exercise;
 - the released notebook (:func:`~labkit.grading.release.release_notebook`) is valid Python.
@@ -31,6 +37,9 @@ from labkit.grading.markers import has_solution
 from labkit.grading.release import cell_source, exercise_of, notebook_text, release_notebook
 
 _ID = re.compile(r"^(\d\d)-[a-z0-9]+(?:-[a-z0-9]+)*$")
+_HEADING = re.compile(r"^#{2,4} Exercise (\S+) \((\d+(?:\.\d+)?) points?\) — \S", re.M)
+RULE = "runs each exercise cell alone"
+"""The words, in the markdown at or before a notebook's first exercise, that say how it is graded."""
 
 
 @dataclass(frozen=True)
@@ -67,6 +76,57 @@ def free_names(source: str) -> set:
     tree = ast.parse(source)
     used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
     return used - bound_names(tree) - set(dir(builtins))
+
+
+def checked_ids(tree) -> list[str]:
+    """The exercise ids that a cell's code passes to ``check("NN-slug", ...)``."""
+    ids = []
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant)
+                and isinstance(node.args[0].value, str)
+                and (getattr(node.func, "id", None) == "check" or getattr(node.func, "attr", None) == "check")):
+            ids.append(node.args[0].value)
+    return ids
+
+
+def _convention_problems(name: str, cells: list) -> list:
+    """Headings, the grading rule and the visible-check cells of one notebook (see the module docstring)."""
+    out = []
+    exercises = [(i, exercise_of(c)) for i, c in enumerate(cells) if exercise_of(c)]
+    for n, (i, meta) in enumerate(exercises):
+        ex_id, points = meta.get("exercise"), meta.get("points")
+        above = next((j for j in range(i - 1, -1, -1) if cells[j].get("cell_type") == "markdown"), None)
+        found = [p for h, p in _HEADING.findall(cell_source(cells[above]) if above is not None else "") if h == ex_id]
+        if not found:
+            out.append(Problem(name, i, f"{ex_id}: no heading '### Exercise {ex_id} ({points} points) — title' in "
+                                        f"the markdown cell above it"))
+        elif isinstance(points, (int, float)) and float(found[0]) != float(points):
+            out.append(Problem(name, above, f"{ex_id}: the heading says {found[0]} points, the metadata {points}"))
+        if n == 0 and not any(RULE in cell_source(c) for c in cells[:i] if c.get("cell_type") == "markdown"):
+            out.append(Problem(name, i, f"{ex_id}, the first exercise: no markdown at or before it says that the "
+                                        f"grader {RULE} (imports and helpers inside the cell)"))
+    for i, cell in enumerate(cells):
+        if cell.get("cell_type") != "code":
+            continue
+        tag = cell.get("metadata", {}).get("labkit", {}).get("check")
+        try:
+            tree = ast.parse(cell_source(cell))
+        except SyntaxError:
+            continue  # reported with the cell's exercise or as a later cell
+        ids = checked_ids(tree)
+        if tag is not None:
+            if tag not in ids:
+                out.append(Problem(name, i, f"the visible check of {tag} does not call check({tag!r}, cases, "
+                                            f"globals()) of labkit.grading.visible"))
+            stops = [node for node in tree.body if isinstance(node, (ast.Assert, ast.Raise))]
+            if stops:
+                out.append(Problem(name, i, f"the visible check of {tag} can stop the notebook (a top-level "
+                                            f"{type(stops[0]).__name__.lower()} at line {stops[0].lineno}): "
+                                            f"report through check() instead"))
+        for other in sorted(set(ids) - {tag}):
+            out.append(Problem(name, i, f"calls check({other!r}) without the metadata "
+                                        f'{{"labkit": {{"check": "{other}"}}}}'))
+    return out
 
 
 def _notebook_problems(path: Path) -> tuple[list, dict]:
@@ -142,6 +202,7 @@ def _notebook_problems(path: Path) -> tuple[list, dict]:
                     out.append(Problem(name, j, f"uses {sorted(used & students)}, the student's answer to {ex_id} "
                                                 f"(later cells use labkit's reference)"))
             students -= bound_names(t)  # rebound (e.g. imported from labkit) from here on
+    out += _convention_problems(name, cells)
     try:
         released = release_notebook(nb, name)
     except GradingError as exc:

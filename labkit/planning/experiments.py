@@ -33,27 +33,30 @@ def timed(fn, reps: int) -> dict:
             "sd": statistics.stdev(samples) if reps > 1 else 0.0, "reps": reps, "result": result}
 
 
-def table1(reps: int = 50, reps_explicit: int | None = None, cost: str = "unit") -> list:
+def table1(reps: int = 50, reps_explicit: int | None = None, cost: str = "unit", progress=None) -> list:
     """Table 1 rebuilt: per paper task, the DFA size and, per search, time and node counts.
 
     Returns one dict per task: ``task``, ``states``, ``edges`` (of A_φ over the scene's
     physical alphabet), ``paper`` (the paper's row) and ``searches`` (name → ``median``,
     ``mean``, ``sd`` seconds, ``reps``, ``cost``, ``product_nodes``, ``expanded``,
     ``abstraction_nodes``). For ``explicit``, ``product_nodes`` is |V_P|, the whole
-    reachable product graph.
+    reachable product graph. ``progress``: a bar over the searches (None: on a terminal
+    or in Jupyter).
     """
+    from labkit.progress import bar
+
     scene = load_scene()
-    rows = []
-    for task in ("task1", "task2"):
-        searches = {}
-        for name, kwargs in SEARCHES.items():
-            n = reps_explicit if (name == "explicit" and reps_explicit is not None) else reps
-            t = timed(lambda: plan_task(scene, task, cost=cost, **kwargs), n)
-            r = t.pop("result")
-            searches[name] = {**t, "cost": r.cost, "product_nodes": r.product_nodes,
-                              "expanded": r.expanded, "abstraction_nodes": r.abstraction_nodes}
-        rows.append({"task": task, "states": r.dfa.n_states, "edges": r.dfa.n_edges,
-                     "paper": TABLE1[task], "searches": searches})
+    searches = {task: {} for task in ("task1", "task2")}
+    dfas = {}
+    for task, name in bar([(t, s) for t in searches for s in SEARCHES], desc="Table 1", enabled=progress):
+        n = reps_explicit if (name == "explicit" and reps_explicit is not None) else reps
+        t = timed(lambda: plan_task(scene, task, cost=cost, **SEARCHES[name]), n)
+        r = t.pop("result")
+        searches[task][name] = {**t, "cost": r.cost, "product_nodes": r.product_nodes,
+                                "expanded": r.expanded, "abstraction_nodes": r.abstraction_nodes}
+        dfas[task] = r.dfa
+    rows = [{"task": task, "states": dfas[task].n_states, "edges": dfas[task].n_edges,
+             "paper": TABLE1[task], "searches": s} for task, s in searches.items()]
     return rows
 
 
@@ -64,18 +67,21 @@ def sorting_task(n_objects: int) -> str:
     return f"E({goal})"
 
 
-def scale_study(points, budget: int = 200_000, reps: int = 1) -> list:
+def scale_study(points, budget: int = 200_000, reps: int = 1, progress=None) -> list:
     """Time and nodes of every search on synthetic sorting problems (:func:`sorting_task`).
 
     ``points`` are ``(n_objects, n_locations)``; each location has its own label.
     Explicit search and plain Dijkstra stop at ``budget`` product nodes (reported as
-    not solved, ``over_budget=True``); |V_R| is given in closed form.
+    not solved, ``over_budget=True``); |V_R| is given in closed form. ``progress``: a bar
+    over the points (None: on a terminal or in Jupyter).
     """
+    from labkit.progress import bar
+
     out = []
-    for n, k in points:
+    for n, k in bar(points, desc="scale study", enabled=progress):
         scene = make_scene(n, k)
         task = sorting_task(n)
-        entry = {"objects": n, "locations": k, "task": task, "R_nodes": abstraction_size(n, k)}
+        entry = {"objects": n, "locations": k, "task": task, "R_nodes": abstraction_size(n, k), "budget": budget}
         for name, kwargs in SEARCHES.items():
             if name == "astar_distance":
                 continue

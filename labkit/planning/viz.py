@@ -234,6 +234,7 @@ def scale_figure(study=None):
         [(2, 4), (2, 8), (3, 6), (3, 12), (4, 8), (4, 12), (5, 10), (6, 8), (6, 12)]
     budget = 60_000 if fast_mode() else 200_000
     study = sorted(study or scale_study(points, budget=budget), key=lambda e: e["R_nodes"]["total"])
+    budget = study[0].get("budget", budget)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.4))
     style = {"explicit": ("s-", "explicit (networkx, paper)"), "dijkstra": ("^-", "on the fly, Dijkstra"),
              "astar_dfa": ("o-", "on the fly, A* relaxed DFA")}

@@ -44,7 +44,7 @@ class Run:
 
 
 def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame_every: int = 0,
-                 frame_size=(320, 240), q0=None, progress=None) -> Run:
+                 frame_size=(320, 240), q0=None, progress=None, on_step=None) -> Run:
     """Execute ``plan`` on the simulated JACO in ``scene`` and judge it from the simulator.
 
     Parameters
@@ -64,6 +64,9 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
         start configuration (default: gripper down at ``inter``).
     progress : bool or None
         a progress bar over the plan steps (None: on a terminal / in Jupyter).
+    on_step : callable, optional
+        called as ``on_step(k, n)`` when step ``k`` of the plan's ``n`` has finished
+        (e.g. to say "executing step k + 1 of n" in a widget).
 
     Returns
     -------
@@ -80,7 +83,15 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
     try:
         executor = Executor(world, params, q0, frame_every, frame_size, displace)
         observed = [executor.arrangement()]
-        ex = executor.execute(plan, on_step=(lambda r: update(1)) if update else None)
+        done = iter(range(1, len(plan) + 1))
+
+        def finished(record):
+            if update:
+                update(1)
+            if on_step is not None:
+                on_step(next(done), len(plan))
+
+        ex = executor.execute(plan, on_step=finished)
     finally:
         world.close()
         if update:
@@ -123,7 +134,7 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
 
 
 def run_task(scene=None, task: str = "task2", *, params: Params = Params(), displace=None, frame_every: int = 0,
-             frame_size=(320, 240), progress=None) -> Run:
+             frame_size=(320, 240), progress=None, on_step=None) -> Run:
     """Plan ``task`` in ``scene`` (:func:`~labkit.planning.plan_task`), then :func:`execute_plan`.
 
     ``task`` is a task name of the scene, a co-safe formula over ``obj@label``, or a
@@ -146,7 +157,7 @@ def run_task(scene=None, task: str = "task2", *, params: Params = Params(), disp
     if not result.found:
         raise LabkitError(f"task {result.task.name!r} has no plan in scene {scene.name!r}: {result.reason}")
     run = execute_plan(scene, result.plan, params=params, displace=displace, frame_every=frame_every,
-                       frame_size=frame_size, progress=progress)
+                       frame_size=frame_size, progress=progress, on_step=on_step)
     run.report["wall_seconds"] = time.perf_counter() - t0
     return Run(run.report, run.execution, run.plan, run.scene, run.verdict, result)
 
