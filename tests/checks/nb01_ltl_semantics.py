@@ -37,9 +37,9 @@ def inputs_with_expected(items):
 def semantics(rng):
     sigma = [frozenset({"a0", "a1"}), frozenset({"a0"})] * 3
     paper = ["G a0", "F a2", "X X a1", "X a1", "X true", "a1 U !a1", "a2 R a0", "F(a0 & X F a1)",
-             "!a1 U (a0 & !a1)", "G(a1 | X a1)", "a1 R a0", "G F a1", "F G a1", "false R a0"]
+             "!a1 U (a0 & !a1)", "G(a1 | X a1)", "a1 R a0", "a0 R a1", "a0 U a2", "G F a1", "F G a1", "false R a0"]
     inputs, want = inputs_with_expected((parse(t), sigma, i) for t in paper for i in range(len(sigma)))
-    yield each("the notebook's word σ and formulas, every position", "holds_at", inputs, expect=want, weight=2)
+    yield each("the notebook's word σ and formulas, every position", "holds_at", inputs, expect=want)
     edge = [(parse("X a"), [frozenset({"a"})], 0), (parse("G a"), [frozenset({"a"})], 0),
             (parse("a U b"), [frozenset({"a"})] * 3, 0), (parse("a R b"), [frozenset({"b"})] * 3, 1),
             (parse("!X true"), [frozenset()], 0), (parse("F false"), [frozenset()] * 2, 1),
@@ -53,7 +53,7 @@ def semantics(rng):
         w = random_word(rng, aps, int(rng.integers(1, 7)))
         items.append((random_formula(rng, aps, int(rng.integers(1, 6))), w, int(rng.integers(len(w)))))
     inputs, want = inputs_with_expected(items)
-    yield each("150 random formulas, words and positions", "holds_at", inputs, expect=want, weight=3)
+    yield each("150 random formulas, words and positions", "holds_at", inputs, expect=want, weight=4)
 
 
 SPECS = {

@@ -19,19 +19,20 @@ def _word(word) -> str:
     return "[" + ", ".join("{" + ", ".join(sorted(a)) + "}" for a in word) + "]"
 
 
-def cosafe_formula(rng, aps, size):
-    """A random formula of the exercise's co-safe operators (negation on propositions only)."""
+def cosafe_formula(rng, aps, size, p_true=0.03):
+    """A random formula of the exercise's co-safe operators (negation on propositions only);
+    a leaf is ``true`` with probability ``p_true`` (``X true`` tells a strong next from a weak one)."""
     if size <= 0:
         r = rng.random()
-        if r < 0.06:
-            return TRUE if r < 0.03 else FALSE
+        if r < p_true + 0.03:
+            return TRUE if r < p_true else FALSE
         p = Prop(aps[int(rng.integers(len(aps)))])
-        return Not(p) if r < 0.35 else p
+        return Not(p) if r < p_true + 0.32 else p
     kind = int(rng.integers(6))
     if kind < 2:
-        return (Next, Finally)[kind](cosafe_formula(rng, aps, size - 1))
+        return (Next, Finally)[kind](cosafe_formula(rng, aps, size - 1, p_true))
     k = int(rng.integers(size))
-    left, right = cosafe_formula(rng, aps, k), cosafe_formula(rng, aps, size - 1 - k)
+    left, right = cosafe_formula(rng, aps, k, p_true), cosafe_formula(rng, aps, size - 1 - k, p_true)
     if kind < 4:
         return (And, Or)[kind - 2]((left, right))
     return Until(left, right)
@@ -42,16 +43,17 @@ def cosafe_formula(rng, aps, size):
           forbid=["labkit.ltl.progression:progress_word", "labkit.ltl.progression:_prog"])
 def progression(rng):
     f, cmp = "progress_one", same_formula(max_len=3, nonempty=True, max_words=5000)
-    yield case("X a through the empty letter", f, parse("X a"), frozenset(), compare=cmp)
-    yield case("a U b through {b}", f, parse("a U b"), frozenset({"b"}), compare=cmp)
-    yield case("φ1 through {pmh, psp}", f, parse("E(pmh & psp & X E pmp)"), frozenset({"pmh", "psp"}), compare=cmp)
-    yield case("a literal that the letter falsifies", f, parse("!a & F b"), frozenset({"a"}), compare=cmp)
+    named = [(parse("X a"), frozenset()), (parse("a U b"), frozenset({"b"})), (parse("a U b"), frozenset({"a"})),
+             (parse("a U b"), frozenset()),
+             (parse("E(pmh & psp & X E pmp)"), frozenset({"pmh", "psp"})), (parse("!a & F b"), frozenset({"a"})),
+             (parse("F(a & X F b)"), frozenset({"a"})), (parse("F a & X b"), frozenset())]
+    yield each("the notebook's formulas and letters", f, named, compare=cmp)
     aps = ("a", "b", "c")
     inputs = []
     for _ in range(120):
         g = cosafe_formula(rng, aps, int(rng.integers(1, 6)))
         inputs.append((g, frozenset(a for a in aps if rng.random() < 0.5)))
-    yield each("120 random co-safe formulas and letters", f, inputs, compare=cmp, weight=4)
+    yield each("120 random co-safe formulas and letters", f, inputs, compare=cmp, weight=2)
 
 
 # --------------------------------------------------------------------------- explicit DFAs
@@ -108,17 +110,12 @@ def same_language_as(got, formula):
 @exercise("02-build", points=3, reference={"build_dfa": "labkit.ltl.automata:to_dfa"},
           forbid=["labkit.ltl.automata:minimize", "labkit.ltl.automata:from_edges"])
 def build(rng):
-    for text in PAPER:
-        yield case(f"the DFA of {text}", "build_dfa", parse(text), expect=parse(text), compare=same_language_as)
-    task2 = parse(TASK2)
-    yield case("the paper's Task 2 (4 propositions)", "build_dfa", task2, expect=task2, compare=same_language_as)
-    from labkit.ltl import random_formula
-    import random
-
-    r = random.Random(int(rng.integers(1 << 30)))
-    for i in range(6):
-        g = random_formula(r, aps=("a", "b", "c"), size=5, cosafe=True)
-        yield case(f"random co-safe formula #{i}", "build_dfa", g, expect=g, compare=same_language_as)
+    named = [parse(text) for text in PAPER + ["F(a & X true)", "X(a | X true)"]] + [parse(TASK2)]
+    yield each("the paper's formulas, Task 2 (4 propositions) and X true", "build_dfa", [(g,) for g in named],
+               expect=named, compare=same_language_as)
+    randoms = [cosafe_formula(rng, ("a", "b", "c"), int(rng.integers(2, 7)), p_true=0.15) for _ in range(40)]
+    yield each("40 random co-safe formulas", "build_dfa", [(g,) for g in randoms], expect=randoms,
+               compare=same_language_as, weight=2)
 
 
 # --------------------------------------------------------------------------- minimisation
@@ -190,12 +187,11 @@ def minimisation(rng):
     L = all_letters(["a"])
     two = {"letters": L, "states": 3, "initial": 0, "accepting": [2],
            "delta": {(0, L[0]): 1, (1, L[0]): 0, (0, L[1]): 2, (1, L[1]): 2, (2, L[0]): 2, (2, L[1]): 2}}
-    yield case("two copies of 'wait for a'", "minimise", two, expect=(two, minimal_states(two)), compare=minimal_of)
-    for text in PAPER[:4]:
-        for make, how in ((explore, "explored by progression"), (doubled, "doubled")):
-            d = make(parse(text))
-            yield case(f"{text}, {how}", "minimise", d, expect=(d, minimal_states(d)), compare=minimal_of)
-    for i in range(6):
-        d = random_dfa(rng, int(rng.integers(3, 10)), ("a", "b")[: 1 + i % 2])
-        yield case(f"a random DFA with unreachable states #{i}", "minimise", d, expect=(d, minimal_states(d)),
-                   compare=minimal_of)
+    stray = dict(two, states=4, delta={**two["delta"], (3, L[0]): 0, (3, L[1]): 3})  # state 3 unreachable
+    named = [two, stray] + [make(parse(text)) for text in PAPER[:4] for make in (explore, doubled)]
+    yield each("two copies of 'wait for a' (and an unreachable state); the paper's DFAs explored by progression "
+               "and doubled", "minimise",
+               [(d,) for d in named], expect=[(d, minimal_states(d)) for d in named], compare=minimal_of)
+    randoms = [random_dfa(rng, int(rng.integers(4, 13)), ("a", "b")[: 1 + i % 2]) for i in range(24)]
+    yield each("24 random DFAs with unreachable and equivalent states", "minimise", [(d,) for d in randoms],
+               expect=[(d, minimal_states(d)) for d in randoms], compare=minimal_of, weight=2)

@@ -34,8 +34,9 @@ def walk(scene, rng, steps):
 
 
 def perturbed(scene, rng, nodes):
-    """Nodes with one field changed at random (mostly invalid ones)."""
-    places = scene.location_names + ("inter",)
+    """Nodes with one field changed at random (mostly invalid ones), now and then to a name
+    the scene does not have."""
+    places = scene.location_names + ("inter", "nowhere")
     out = []
     for action, ee, held, arr in nodes:
         k = int(rng.integers(4))
@@ -56,20 +57,21 @@ def perturbed(scene, rng, nodes):
 @exercise("03-validity", points=2, reference={"is_valid_node": "labkit.planning.abstraction:is_valid"})
 def validity(rng):
     O, L = ("meat", "salad"), ("prep", "wait", "heat")
-    yield case("gripper empty above the table", "is_valid_node", ("MOVE", "inter", None, ("prep", "wait")), O, L)
-    yield case("holding meat in the air", "is_valid_node", ("HOLD", "inter", "meat", ("inter", "wait")), O, L)
-    yield case("held but still on the table", "is_valid_node", ("HOLD", "prep", "meat", ("prep", "wait")), O, L)
-    yield case("placing at inter", "is_valid_node", ("PLACE", "inter", None, ("prep", "wait")), O, L)
-    yield case("two objects in one place", "is_valid_node", ("MOVE", "prep", None, ("wait", "wait")), O, L)
-    yield case("an arrangement too short", "is_valid_node", ("MOVE", "prep", None, ("wait",)), O, L)
-    yield case("an unknown action", "is_valid_node", ("PUSH", "prep", None, ("prep", "wait")), O, L)
-    yield each("every node over 2 objects and 3 locations (and unknown names)", "is_valid_node",
-               [(v, *SMALL) for v in every_node(*SMALL, bogus=True)], weight=4)
+    named = [("MOVE", "inter", None, ("prep", "wait")),      # gripper empty above the table
+             ("HOLD", "inter", "meat", ("inter", "wait")),   # holding meat in the air
+             ("HOLD", "prep", "meat", ("prep", "wait")),     # held but still on the table
+             ("PLACE", "inter", None, ("prep", "wait")),     # placing at inter
+             ("MOVE", "prep", None, ("wait", "wait")),       # two objects in one place
+             ("MOVE", "prep", None, ("wait",)),              # an arrangement too short
+             ("PUSH", "prep", None, ("prep", "wait"))]       # an unknown action
+    yield each("the notebook's nodes: valid ones and each kind of invalid one", "is_valid_node",
+               [(v, O, L) for v in named])
     scene = load_scene()
     nodes = walk(scene, rng, 60)
     yield each("nodes of the paper's scene, and perturbed ones", "is_valid_node",
-               [(v, scene.object_names, scene.location_names) for v in nodes + perturbed(scene, rng, nodes)],
-               weight=2)
+               [(v, scene.object_names, scene.location_names) for v in nodes + perturbed(scene, rng, nodes)])
+    yield each("every node over 2 objects and 3 locations (and unknown names)", "is_valid_node",
+               [(v, *SMALL) for v in every_node(*SMALL, bogus=True)], weight=4)
 
 
 def reference_successors(node, objects, locations):
@@ -84,22 +86,23 @@ def successor_inputs(objects, locations, nodes):
           forbid=["labkit.planning.abstraction:abstraction"])
 def node_successors(rng):
     O, L = ("meat", "salad"), ("prep", "wait", "heat")
-    for name, v in [("MOVE at an occupied location (R1, R2)", ("MOVE", "prep", None, ("prep", "wait"))),
-                    ("MOVE at inter (R1)", ("MOVE", "inter", None, ("prep", "wait"))),
-                    ("HOLD at a free location (R3, R5)", ("HOLD", "heat", "meat", ("inter", "wait"))),
-                    ("HOLD at an occupied location (R3)", ("HOLD", "wait", "meat", ("inter", "wait"))),
-                    ("after a GRASP (R4)", ("GRASP", "prep", "meat", ("inter", "wait"))),
-                    ("after a PLACE (R6)", ("PLACE", "heat", None, ("heat", "wait")))]:
-        yield case(name, "node_successors", v, O, L, expect=reference_successors(v, O, L), compare=unordered)
+    named = [("MOVE", "prep", None, ("prep", "wait")),       # MOVE at an occupied location (R1, R2)
+             ("MOVE", "inter", None, ("prep", "wait")),      # MOVE at inter (R1)
+             ("HOLD", "heat", "meat", ("inter", "wait")),    # HOLD at a free location (R4, R5)
+             ("HOLD", "wait", "meat", ("inter", "wait")),    # HOLD at an occupied location (R4)
+             ("GRASP", "prep", "meat", ("inter", "wait")),   # after a GRASP (R3)
+             ("PLACE", "heat", None, ("heat", "wait"))]      # after a PLACE (R6)
+    yield each("the notebook's nodes, one per rule", "node_successors", successor_inputs(O, L, named),
+               expect=[reference_successors(v, O, L) for v in named], compare=unordered)
+    scene = load_scene()
+    inputs = successor_inputs(scene.object_names, scene.location_names, walk(scene, rng, 80))
+    yield each("a random walk in R of the paper's scene", "node_successors", inputs,
+               expect=[reference_successors(*a) for a in inputs], compare=unordered)
     small = [v for v in every_node(*SMALL) if is_valid(v, *SMALL)]
     yield each("every valid node over 2 objects and 3 locations", "node_successors",
                successor_inputs(*SMALL, small), expect=[reference_successors(*a) for a in
                                                        successor_inputs(*SMALL, small)],
                compare=unordered, weight=4)
-    scene = load_scene()
-    inputs = successor_inputs(scene.object_names, scene.location_names, walk(scene, rng, 80))
-    yield each("a random walk in R of the paper's scene", "node_successors", inputs,
-               expect=[reference_successors(*a) for a in inputs], compare=unordered, weight=2)
 
 
 def reference_labeling(node, aps, objects, labels):
@@ -112,19 +115,18 @@ def reference_labeling(node, aps, objects, labels):
 def labeling_exercise(rng):
     labels = {"loc1": "l1", "loc2": "l1", "loc3": "l2"}
     aps, objects = ["o1@l1", "o2@l1", "o2@l2"], ("o1", "o2")
-    v = ("MOVE", "inter", None, ("loc1", "loc2"))
-    yield case("the paper's L(v)", "labeling_of", v, aps, objects, labels,
-               expect=reference_labeling(v, aps, objects, labels))
-    v = ("HOLD", "inter", "o2", ("loc3", "inter"))
-    yield case("an object in the gripper has no label", "labeling_of", v, aps, objects, labels,
-               expect=reference_labeling(v, aps, objects, labels))
-    yield case("the paper's Π(L(v))", "letter_of", {("o1@l1", True), ("o2@l1", True), ("o2@l2", False)})
-    yield case("an empty labeling", "letter_of", set())
+    named = [("MOVE", "inter", None, ("loc1", "loc2")),      # the paper's v
+             ("HOLD", "inter", "o2", ("loc3", "inter")),     # an object in the gripper has no label
+             ("MOVE", "loc3", None, ("loc2", "loc3"))]
+    inputs = [(v, aps, objects, labels) for v in named]
+    yield each("the paper's L(v), an object in the gripper, another arrangement", "labeling_of", inputs,
+               expect=[reference_labeling(*a) for a in inputs])
     scene = load_scene()
     aps = sorted(scene.resolve_task("task2").aps | scene.resolve_task("task1").aps)
-    nodes = walk(scene, rng, 60)
-    inputs = [(v, aps, scene.object_names, scene.label_map) for v in nodes]
-    yield each("nodes of the paper's scene, both tasks' propositions", "labeling_of", inputs,
-               expect=[reference_labeling(*a) for a in inputs], weight=3)
+    inputs = [(v, aps, scene.object_names, scene.label_map) for v in walk(scene, rng, 60)]
     Ls = [reference_labeling(*a) for a in inputs]
+    yield each("nodes of the paper's scene, both tasks' propositions", "labeling_of", inputs, expect=Ls, weight=2)
+    yield each("the paper's Π(L(v)), an empty labeling, one all false", "letter_of",
+               [({("o1@l1", True), ("o2@l1", True), ("o2@l2", False)},), (set(),),
+                ({("o1@l1", False), ("o2@l2", False)},)])
     yield each("letters of those labelings", "letter_of", [(set(L),) for L in Ls], weight=2)

@@ -14,14 +14,31 @@ from labkit.planning.plan import narrate
 NOTEBOOK = "04_product_and_search.ipynb"
 
 
-def walk(scene, dfa, rng, steps):
-    """Product nodes (v, z) along a random walk from p0 (v as a plain tuple)."""
-    product = Product(scene, dfa, "unit", prune_sinks=False)
-    p, out = product.initial(), []
-    for _ in range(steps):
-        out.append((tuple(p[0]), p[1]))
-        nxt = product.successors(p)
-        p = nxt[int(rng.integers(len(nxt)))][0]
+def random_node(scene, rng):
+    """A valid node of ``scene`` with a random arrangement: the gripper empty (MOVE) or holding
+    an object (HOLD), mostly at a location, so that its successors may GRASP or PLACE."""
+    objects, places = scene.object_names, scene.location_names
+    arrangement = [places[int(j)] for j in rng.choice(len(places), size=len(objects), replace=False)]
+    ee = places[int(rng.integers(len(places)))] if rng.random() < 0.85 else "inter"
+    if rng.random() < 0.5:
+        held = int(rng.integers(len(objects)))
+        arrangement[held] = "inter"
+        if ee in arrangement:
+            ee = next(loc for loc in places if loc not in arrangement)
+        return ("HOLD", ee, objects[held], tuple(arrangement))
+    if rng.random() < 0.5:
+        ee = arrangement[int(rng.integers(len(objects)))]  # above an object: it can be grasped
+    return ("MOVE", ee, None, tuple(arrangement))
+
+
+def telling_inputs(scene, dfa, rng, k):
+    """``k`` random (node, DFA state) pairs whose successors reach different DFA states: the
+    letter of the node *entered* decides (most random pairs would not tell)."""
+    out = []
+    while len(out) < k:
+        p = (random_node(scene, rng), int(rng.integers(dfa.n_states)))
+        if len({z for _, z in reference_product(p, dfa, scene)}) > 1:
+            out.append(p)
     return out
 
 
@@ -36,24 +53,23 @@ def reference_product(p, dfa, scene):
 def product_successors(rng):
     f = "product_successors"
     tiny = make_scene(2, 3, labels=["a", "b", "c"])
-    for scene, task, exclusive, how in [
-            (tiny, "E(o1@c & X E o0@b)", True, "the notebook's tiny scene"),
-            (load_scene(), "task1", True, "the paper's scene, Task 1"),
-            (load_scene(), "task2", False, "the paper's scene, Task 2, full alphabet")]:
+    dfa = to_dfa(tiny.resolve_task("E(o1@c & X E o0@b)"), exclusive=tiny.exclusive_groups())
+    nodes = sorted(((tuple(v), z) for v, z in explicit_product(Product(tiny, dfa, "unit", prune_sinks=False)).nodes),
+                   key=repr)
+    yield each("the notebook's tiny scene, every reachable node", f,
+               [(p, dfa, tiny.object_names, tiny.location_names, tiny.label_map) for p in nodes],
+               expect=[reference_product(p, dfa, tiny) for p in nodes], compare=unordered)
+    scene, inputs, want = load_scene(), [], []
+    for task, exclusive in (("task1", True), ("task2", False)):
         dfa = to_dfa(scene.resolve_task(task), exclusive=scene.exclusive_groups() if exclusive else None)
-        if scene is tiny:  # every reachable product node
-            nodes = sorted(((tuple(v), z) for v, z in explicit_product(Product(scene, dfa, "unit",
-                                                                               prune_sinks=False)).nodes), key=repr)
-            how = how + ", every reachable node"
-        else:
-            nodes = walk(scene, dfa, rng, 40)
-        inputs = [(p, dfa, scene.object_names, scene.location_names, scene.label_map) for p in nodes]
-        yield each(f"{how}" if scene is tiny else f"{how}: product nodes of a random walk", f, inputs,
-                   expect=[reference_product(p, dfa, scene) for p in nodes], compare=unordered, weight=2)
-    dfa = to_dfa(tiny.resolve_task("E(o1@c & X E o0@b)"))
-    v1 = (("HOLD", "loc2", "o1", ("loc0", "inter")), dfa.initial)
-    yield case("placing o1 in c moves the DFA", f, v1, dfa, tiny.object_names, tiny.location_names,
-               tiny.label_map, expect=reference_product(v1, dfa, tiny), compare=unordered)
+        pairs = telling_inputs(scene, dfa, rng, 30) + [(random_node(scene, rng), int(rng.integers(dfa.n_states)))
+                                                       for _ in range(10)]
+        for p in pairs:
+            inputs.append((p, dfa, scene.object_names, scene.location_names, scene.label_map))
+            want.append(reference_product(p, dfa, scene))
+    yield each("the paper's scene, Task 1 and Task 2 (full alphabet): random nodes in random DFA states, most "
+               "where the letter entered decides", f,
+               inputs, expect=want, compare=unordered, weight=2)
 
 
 # --------------------------------------------------------------------------- Dijkstra
@@ -105,27 +121,43 @@ def random_graph(rng, n, integer=True, names=int):
 def search(rng):
     f = "shortest_path"
     graph = {"a": [("b", 1), ("c", 4)], "b": [("c", 1), ("d", 5)], "c": [("d", 1)], "d": []}
-    for name, goals, start in [("the notebook's graph", {"d"}, "a"), ("an unreachable goal", {"a"}, "d"),
-                               ("the start is a goal", {"a"}, "a"), ("two goals, the farther first", {"c", "d"}, "a")]:
-        args, want = graph_case(graph, goals, start)
-        yield case(name, f, *args, expect=want, compare=shortest)
     zero = {0: [(1, 0), (2, 1)], 1: [(2, 0)], 2: [(3, 0)], 3: []}
-    args, want = graph_case(zero, {3}, 0)
-    yield case("zero-cost edges", f, *args, expect=want, compare=shortest)
-    for i in range(8):
-        n = int(rng.integers(5, 60))
-        names = (int, str, lambda u: ("node", u % 7, u))[i % 3]
-        adjacency = random_graph(rng, n, integer=i % 2 == 0, names=names)
-        goals = {names(int(g)) for g in rng.choice(n, size=int(rng.integers(0, 4)), replace=False)}
-        args, want = graph_case(adjacency, goals, names(0))
-        yield case(f"a random graph of {n} nodes #{i}", f, *args, expect=want, compare=shortest)
+    named = [graph_case(graph, {"d"}, "a"), graph_case(graph, {"a"}, "d"), graph_case(graph, {"a"}, "a"),
+             graph_case(graph, {"c", "d"}, "a"), graph_case(zero, {3}, 0)]
+    yield each("the notebook's graph: the shortest path, no path, the start a goal, the nearer goal; zero-cost "
+               "edges", f, [args for args, _ in named], expect=[want for _, want in named], compare=shortest)
     tiny = make_scene(2, 3, labels=["a", "b", "c"])
     product = Product(tiny, task_of(tiny, "E(o1@c & X E o0@b)").dfa, "unit")
     P = explicit_product(product)
     adjacency = {p: [(q, 1.0) for q in P.successors(p)] for p in P.nodes}
     args, want = graph_case(adjacency, {p for p in P.nodes if product.is_accepting(p)}, product.initial())
-    yield case("the tiny scene's product (the notebook's task plan)", f, *args, expect=want, compare=shortest,
-               weight=2)
+    yield case("the tiny scene's product (the notebook's task plan)", f, *args, expect=want, compare=shortest)
+    graphs = []
+    while len(graphs) < 30:
+        i = len(graphs)
+        n = int(rng.integers(5, 60))
+        names = (int, str, lambda u: ("node", u % 7, u))[i % 3]
+        adjacency = random_graph(rng, n, integer=i % 2 == 0, names=names)
+        reach = reachable(adjacency, names(0))
+        # goals the start can reach (every tenth graph: goals it cannot reach); else draw again
+        pool = sorted(reach - {names(0)}, key=repr) if i % 10 else sorted(set(adjacency) - reach, key=repr)
+        if pool:
+            k = min(len(pool), int(rng.integers(1, 4)))
+            goals = {pool[int(j)] for j in rng.choice(len(pool), size=k, replace=False)}
+            graphs.append(graph_case(adjacency, goals, names(0)))
+    yield each("30 random weighted graphs: reachable goals (every tenth: none reachable)", f,
+               [args for args, _ in graphs], expect=[want for _, want in graphs], compare=shortest, weight=4)
+
+
+def reachable(adjacency, start) -> set:
+    """The nodes reachable from ``start`` (``start`` included)."""
+    seen, todo = {start}, [start]
+    while todo:
+        for v, _ in adjacency.get(todo.pop(), []):
+            if v not in seen:
+                seen.add(v)
+                todo.append(v)
+    return seen
 
 
 # --------------------------------------------------------------------------- plan extraction
@@ -142,16 +174,15 @@ def reference_narrate(previous, node):
 
 @exercise("04-plan-extraction", points=2, reference={"narrate_step": "labkit.planning.plan:narrate"})
 def extraction(rng):
-    chain = {"a": None, "b": "a", "c": "b"}
-    yield case("a chain", "extract_path", chain, "c", expect=["a", "b", "c"])
-    yield case("the goal is the root", "extract_path", {"a": None}, "a", expect=["a"])
+    trees = [({"a": None, "b": "a", "c": "b"}, "c"), ({"a": None}, "a"), ({"a": None, "b": "a"}, "b")]
+    yield each("a chain, the root alone, one edge", "extract_path", trees, expect=[path_to(*t) for t in trees])
     trees = []
-    for i in range(5):
-        n = int(rng.integers(2, 40))
+    for i in range(12):
+        n = int(rng.integers(3, 40))
         parent = {("n", 0): None}
         for k in range(1, n):
             parent[("n", k)] = ("n", int(rng.integers(k)))
-        trees.append((parent, ("n", int(rng.integers(n)))))
+        trees.append((parent, ("n", int(rng.integers(1, n)))))
     yield each("random search trees", "extract_path", trees, expect=[path_to(*t) for t in trees], weight=2)
     scene = load_scene()
     v, pairs = initial_node(scene), [(None, tuple(initial_node(scene)))]
@@ -160,5 +191,10 @@ def extraction(rng):
         w = nxt[int(rng.integers(len(nxt)))]
         pairs.append((tuple(v), tuple(w)))
         v = w
+    first = {}
+    for p in pairs:
+        first.setdefault(p[1][0] if p[0] is not None else "START", p)
+    yield each("the start and one step of each action", "narrate_step", list(first.values()),
+               expect=[reference_narrate(*p) for p in first.values()])
     yield each("every step of a random walk in the paper's scene (and the start)", "narrate_step", pairs,
-               expect=[reference_narrate(*p) for p in pairs], weight=3)
+               expect=[reference_narrate(*p) for p in pairs], weight=2)

@@ -8,7 +8,7 @@ import numpy as np
 from labkit.control.geometry import Plane
 from labkit.control.qp import solve_eq2
 from labkit.control.vfi import plane_rows
-from labkit.grading.checks import case, close, describe, exercise, raises
+from labkit.grading.checks import close, describe, each, exercise, raises
 
 NOTEBOOK = "06_constrained_controller.ipynb"
 
@@ -28,17 +28,18 @@ def unit(rng):
           forbid=["labkit.control.vfi:region_rows"])
 def assemble(rng):
     f, tol = "assemble_plane_rows", close(atol=1e-9, rtol=1e-9)
-    args = ([0.0, 0.0, 1.0], np.eye(3), [((0.0, 0.0, 1.0), 0.5)], 0.1, 1.0)
-    yield case("one plane below the point", f, *args, expect=reference_rows(*args), compare=tol)
-    args = ([0.9, 0.0, 0.3], np.eye(3), [((-1.0, 0.0, 0.0), -1.05), ((0.0, 0.0, 1.0), -0.15)], 0.02, 2.0)
-    yield case("the notebook's wall and floor, in order", f, *args, expect=reference_rows(*args), compare=tol)
-    for i in range(6):
+    named = [([0.0, 0.0, 1.0], np.eye(3), [((0.0, 0.0, 1.0), 0.5)], 0.1, 1.0),   # one plane below the point
+             ([0.9, 0.0, 0.3], np.eye(3), [((-1.0, 0.0, 0.0), -1.05), ((0.0, 0.0, 1.0), -0.15)], 0.02, 2.0)]
+    yield each("one plane below the point; the notebook's wall and floor, in order", f, named,
+               expect=[reference_rows(*a) for a in named], compare=tol)
+    randoms = []
+    for _ in range(16):
         k, n = int(rng.integers(1, 6)), int(rng.integers(2, 8))
         planes = [(tuple(unit(rng)), float(rng.normal())) for _ in range(k)]
-        args = (rng.normal(size=3), rng.normal(size=(3, n)), planes, float(rng.uniform(0, 0.05)),
-                float(rng.uniform(0.5, 10)))
-        yield case(f"random point, {k} planes, {n} joints #{i}", f, *args, expect=reference_rows(*args),
-                   compare=tol)
+        randoms.append((rng.normal(size=3), rng.normal(size=(3, n)), planes, float(rng.uniform(0.005, 0.05)),
+                        float(rng.uniform(0.5, 10))))
+    yield each("random points, 1 to 5 planes, 2 to 7 joints", f, randoms, expect=[reference_rows(*a) for a in randoms],
+               compare=tol, weight=2)
 
 
 def objective(x, J, x_tilde, eta, lam):
@@ -95,27 +96,24 @@ def plainly_solvable(J, x_tilde, W, w, eta, lam, qd_max) -> bool:
           forbid=["labkit.control.qp:CvxpyQP", "labkit.control.qp:OsqpQP", "labkit.control.controller:Controller"])
 def qp(rng):
     f = "solve_qp"
-    args = ([[1.0, 0.0]], [0.5], [[1.0, 0.0]], [-0.6], 1.0, 0.01, [1.0, 1.0])
-    yield case("a binding VFI row (the notebook's)", f, *args, expect=problem(*args), compare=qp_compare)
-    args = ([[1.0, 0.0]], [5.0], np.zeros((0, 2)), np.zeros(0), 1.0, 0.0, [1.0, 1.0])
-    yield case("no VFI rows, the velocity limit binds", f, *args, expect=problem(*args), compare=qp_compare)
-    args = (np.eye(3), [0.1, -0.2, 0.05], np.zeros((0, 3)), np.zeros(0), 2.0, 0.0, [1.0, 1.0, 1.0])
-    yield case("unconstrained optimum inside the limits", f, *args, expect=problem(*args), compare=qp_compare)
+    named = [([[1.0, 0.0]], [0.5], [[1.0, 0.0]], [-0.6], 1.0, 0.01, [1.0, 1.0]),          # a binding VFI row
+             ([[1.0, 0.0]], [5.0], np.zeros((0, 2)), np.zeros(0), 1.0, 0.0, [1.0, 1.0]),   # the velocity limit binds
+             (np.eye(3), [0.1, -0.2, 0.05], np.zeros((0, 3)), np.zeros(0), 2.0, 0.0, [1.0, 1.0, 1.0]),  # inside
+             ([[1.0, 1.0]], [1.0], np.zeros((0, 2)), np.zeros(0), 1.0, 2.0, [5.0, 5.0])]   # heavy damping
+    yield each("a binding VFI row, the velocity limit, an inner optimum, heavy damping", f, named,
+               expect=[problem(*a) for a in named], compare=qp_compare)
+    randoms = []
+    while len(randoms) < 12:
+        k, n, m = int(rng.integers(1, 4)), int(rng.integers(2, 7)), int(rng.integers(1, 6))
+        lam = float(rng.uniform(0.001, 0.05)) if len(randoms) % 2 else float(rng.uniform(0.5, 3.0))
+        args = (rng.normal(size=(k, n)), rng.normal(size=k), rng.normal(size=(m, n)),
+                rng.uniform(0.01, 0.5, size=m), float(rng.uniform(0.5, 5)), lam,
+                rng.uniform(0.3, 1.0, size=n))
+        if plainly_solvable(*args):
+            randoms.append(args)
+    yield each("random eq. (2): 1-3 task rows, 2-6 joints, 1-5 VFI rows, light and heavy damping", f, randoms,
+               expect=[problem(*a) for a in randoms], compare=qp_compare, weight=2)
     yield raises("contradictory rows: infeasible", f, [[1.0, 0.0]], [0.0], [[1.0, 0.0], [-1.0, 0.0]],
                  [-0.5, -0.5], 1.0, 0.1, [1.0, 1.0], error=ValueError)
     yield raises("a row beyond the velocity limits: infeasible", f, [[0.0, 1.0]], [0.0], [[1.0, 0.0]],
                  [-2.0], 1.0, 0.01, [1.0, 1.0], error=ValueError)
-    args = ([[1.0, 1.0]], [1.0], np.zeros((0, 2)), np.zeros(0), 1.0, 2.0, [5.0, 5.0])
-    yield case("heavy damping shortens the step", f, *args, expect=problem(*args), compare=qp_compare)
-    i = 0
-    while i < 7:
-        k, n, m = int(rng.integers(1, 4)), int(rng.integers(2, 7)), int(rng.integers(1, 6))
-        lam = float(rng.uniform(0.001, 0.05)) if i < 4 else float(rng.uniform(0.5, 3.0))
-        args = (rng.normal(size=(k, n)), rng.normal(size=k), rng.normal(size=(m, n)),
-                rng.uniform(0.01, 0.5, size=m), float(rng.uniform(0.5, 5)), lam,
-                rng.uniform(0.3, 1.0, size=n))
-        if not plainly_solvable(*args):
-            continue
-        i += 1
-        yield case(f"random eq. (2) with {k} task rows, {n} joints, {m} VFI rows, λ = {lam:.3g} #{i}", f, *args,
-                   expect=problem(*args), compare=qp_compare)

@@ -1,7 +1,7 @@
 """Hidden checks of notebook 07 (pick and place on the simulated JACO): the phases that
 execute a plan step, against :func:`labkit.execution.phases.motion_phases`, and the
 student's own co-safe task, judged by meaning against the task statement's formula."""
-from labkit.grading.checks import case, each, exercise, raises, same_formula, value
+from labkit.grading.checks import each, exercise, raises, same_formula, value
 from labkit.execution import motion_phases
 
 NOTEBOOK = "07_pick_and_place.ipynb"
@@ -14,13 +14,14 @@ def reference_phases(action, ee):
 @exercise("07-phases", points=3, reference={"step_phases": "labkit.execution.phases:motion_phases"})
 def phases(rng):
     f = "step_phases"
-    for action, ee in [("MOVE", "inter"), ("HOLD", "pers-2"), ("GRASP", "prep"), ("PLACE", "heat")]:
-        yield case(f"{action} to {ee}", f, action, ee, expect=reference_phases(action, ee))
+    named = [("MOVE", "inter"), ("HOLD", "pers-2"), ("GRASP", "prep"), ("PLACE", "heat")]
+    yield each("MOVE to inter, HOLD to pers-2, GRASP at prep, PLACE at heat", f, named,
+               expect=[reference_phases(*s) for s in named])
     steps = [(a, ee) for a in ("MOVE", "HOLD", "GRASP", "PLACE")
              for ee in ("inter", "prep", "heat", "cool", "wait", "book", "pers-1", "pers-2", "pen")
              if not (a in ("GRASP", "PLACE") and ee == "inter")]
     yield each("every action at every location of the paper's scene", f, steps,
-               expect=[reference_phases(*s) for s in steps], weight=3)
+               expect=[reference_phases(*s) for s in steps], weight=2)
     yield raises("an unknown action", f, "JUMP", "prep", error=ValueError)
     yield raises("GRASP at inter", f, "GRASP", "inter", error=ValueError)
     yield raises("PLACE at inter", f, "PLACE", "inter", error=ValueError)
