@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "labkit"
-LEAVES = {"labkit", "labkit.errors", "labkit.progress", "labkit.resources", "labkit.paper"}
+LEAVES = {"labkit", "labkit.errors", "labkit.progress", "labkit.resources", "labkit.paper", "labkit.registry"}
 ALLOWED = {
     "ltl": set(),
     "robot": set(),

@@ -17,6 +17,7 @@ from labkit import fast_mode
 from labkit.paper import FIG3, FIG3_EXCLUSIVE, PHI1, PHI2, PHI2_OBJECTS
 from labkit.ltl.automata import to_dfa
 from labkit.ltl.syntax import And, Const, Not, Prop, parse
+from labkit.registry import Figure
 
 __all__ = ["draw_dfa", "short_names", "coverage_curve", "FIGURES"]
 
@@ -250,7 +251,8 @@ def _figure(formula, exclusive=None, caption=""):
     return make
 
 
-FIGURES = {
+#: Every figure of stage 2 is taught in notebook 02.
+FIGURES = {name: Figure(draw, "02_dfa_construction") for name, draw in {
     "dfa_phi1": _figure(PHI1, caption="DFA of the paper's phi1 (Task 1): 3 states, 5 edges."),
     "dfa_phi2": _figure(PHI2, caption="DFA of the paper's phi2 (Task 2, eq. 8): 8 states, 20 edges."),
     "dfa_phi2_exclusive": _figure(PHI2, PHI2_OBJECTS, caption="DFA of phi2 over the physically possible "
@@ -259,4 +261,4 @@ FIGURES = {
     "dfa_fig3_exclusive": _figure(FIG3, FIG3_EXCLUSIVE, caption="DFA of Figure 3 when one "
                                   "object is in one place (p0, p1, p2 exclusive): 8 states, 20 edges."),
     "dfa_coverage_curve": _coverage_figure,
-}
+}.items()}
