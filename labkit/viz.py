@@ -11,6 +11,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 from matplotlib.patches import FancyBboxPatch
 
+from labkit.registry import Figure
+
 #: The boxes: name -> (x, y, title, detail, notebook), in axes units of a 16 x 9 canvas.
 BOXES = {
     "spec": (0.3, 6.2, "task specification φ", "co-safe LTL over obj@label", "01 · labkit.ltl"),
@@ -70,4 +72,7 @@ def pipeline_figure():
     return fig
 
 
-FIGURES = {"pipeline": pipeline_figure}
+FIGURES = {"pipeline": Figure(pipeline_figure, "00_tour",
+                              "The paper's Figure 1 rebuilt: specification and scene become a DFA and the "
+                              "abstraction, their product is searched for the task plan, the constrained "
+                              "controller executes it on the JACO.")}
