@@ -169,6 +169,19 @@ def _cmd_grade(args) -> int:
     return 0
 
 
+def _cmd_student_edition(args) -> int:
+    from labkit.grading.edition import student_edition
+
+    summary = student_edition(Path(args.out), args.notebooks)
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"wrote the student edition in {summary['out']}: {len(summary['notebooks'])} released notebooks, "
+              f"labkit, environment.txt, README.md ({summary['files']} files; {summary['scanned']} scanned for "
+              f"{summary['answers']} answer texts: none found)")
+    return 0
+
+
 def _cmd_course(args) -> int:
     from labkit.grading.course import check_course
     from labkit.resources import course_dir
@@ -255,6 +268,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("src")
     s.add_argument("--out", required=True)
     s.set_defaults(fn=_cmd_release)
+
+    s = sub.add_parser("student-edition", help="write the folder students get: released notebooks, labkit, "
+                                              "environment.txt, README (no answers)")
+    s.add_argument("--out", required=True, help="a new or empty folder")
+    s.add_argument("--notebooks", help="the instructor notebooks (default: ./notebooks, then the checkout's)")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(fn=_cmd_student_edition)
 
     s = sub.add_parser("course", help="check the course after an edit: notebooks against the hidden checks")
     s.add_argument("action", choices=["check"])

@@ -211,7 +211,7 @@ def test_readme_exercise_parser_reads_points_each():
 def test_course_map_reads_titles_references_modules_and_exercises():
     by_stem = {s.stem: s for s in course_map(NOTEBOOKS)}
     two = by_stem["02_dfa_construction"]
-    assert two.title.startswith("Stage 2") and {"§3.2", "Fig. 3", "Table 1"} <= set(two.references)
+    assert two.title.startswith("02 · ") and {"§3.2", "Fig. 3", "Table 1"} <= set(two.references)
     assert {"labkit.ltl.automata", "labkit.ltl.draw", "labkit.ltl.progression"} <= set(two.modules)
     assert [(x.id, x.points) for x in two.exercises] == [("02-progression", 3), ("02-build", 3), ("02-minimise", 3)]
     assert set(two.figures) == {n for n, nb, _ in figures.listing() if nb == "02_dfa_construction"}

@@ -92,6 +92,7 @@ EXAMPLES = [
     (["bench", "--quick", "--json", "dfa"], 0),
     (["demo", "--out", "{tmp}"], 0),
     (["release", "{notebooks}", "--out", "{tmp}"], 0),
+    (["student-edition", "--out", "{tmp}", "--notebooks", "{notebooks}", "--json"], 0),
     (["grade", "{class}", "--out", "{tmp}", "--jobs", "2", "--json"], 0),
     (["course", "check", "--notebooks", "{notebooks}", "--checks", "{checks}"], 0),
 ]

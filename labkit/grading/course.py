@@ -16,6 +16,7 @@ still holds together (:func:`check_course`):
 - every exercise has a heading ``### Exercise NN-slug (P points) — title`` in the markdown
   above its cell, with the points of its metadata, and the notebook says, at or before its
   first exercise, that the grader "runs each exercise cell alone";
+- the notebook opens with a markdown cell whose first line is its title ``# NN · Title``;
 - every visible-check cell calls :func:`labkit.grading.visible.check` with its exercise id
   and never stops the notebook (no ``assert`` or ``raise`` at its top level), and a cell
   that calls ``check("NN-slug", ...)`` carries that check metadata;
@@ -92,6 +93,10 @@ def checked_ids(tree) -> list[str]:
 def _convention_problems(name: str, cells: list) -> list:
     """Headings, the grading rule and the visible-check cells of one notebook (see the module docstring)."""
     out = []
+    first = cell_source(cells[0]).splitlines()[:1] if cells and cells[0].get("cell_type") == "markdown" else []
+    if not first or not re.match(rf"^# {re.escape(name[:2])} · \S", first[0]):
+        out.append(Problem(name, 0, f"the notebook does not open with its title '# {name[:2]} · Title' "
+                                    f"(a markdown cell)"))
     exercises = [(i, exercise_of(c)) for i, c in enumerate(cells) if exercise_of(c)]
     for n, (i, meta) in enumerate(exercises):
         ex_id, points = meta.get("exercise"), meta.get("points")
