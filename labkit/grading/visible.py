@@ -185,7 +185,7 @@ class Report:
         """The report as printed."""
         n, ok = len(self.lines), sum(line.ok for line in self.lines)
         if not self.done:
-            head = [f"◻ {self.exercise}: not done yet — {self.lines[0].text}; write your code in the exercise "
+            head = [f"☐ {self.exercise}: not done yet — {self.lines[0].text}; write your code in the exercise "
                     f"cell above",
                     "  (the rest of the notebook runs on labkit's reference; come back to it)"]
             return "\n".join(head + [f"⚠ {w}" for w in self.warnings])
@@ -194,7 +194,7 @@ class Report:
             if line.todo and line.text in seen:
                 continue  # one line per function (or answer) not done yet
             seen.add(line.text)
-            out.append(f"◻ {line.text}: not done yet" if line.todo else f"{'✓' if line.ok else '✗'} {line.text}")
+            out.append(f"☐ {line.text}: not done yet" if line.todo else f"{'✓' if line.ok else '✗'} {line.text}")
         summary = (f"✓ {self.exercise}: the visible case passes" if ok == n == 1 else
                    f"✓ {self.exercise}: all {n} visible cases pass" if ok == n else
                    f"✗ {self.exercise}: {ok} of {n} visible cases pass")
@@ -355,7 +355,7 @@ def check(exercise: str, cases, namespace: dict) -> Report:
     >>> def todo(x):
     ...     raise NotImplementedError()
     >>> r = check("00-demo", [call("todo", 2, expect=4)], {"todo": todo})
-    ◻ 00-demo: not done yet — todo raises NotImplementedError; write your code in the exercise cell above
+    ☐ 00-demo: not done yet — todo raises NotImplementedError; write your code in the exercise cell above
       (the rest of the notebook runs on labkit's reference; come back to it)
     """
     try:

@@ -123,4 +123,4 @@ def test_it_installs_from_its_own_environment_and_every_notebook_runs_to_the_end
         assert ran_one["errors"] == {}, f"{path.name}: {ran_one['errors']}"
         ids = [exercise_of(c)["exercise"] for c in read_notebook(path)["cells"] if exercise_of(c)]
         for ex_id in ids:
-            assert any(line.startswith(f"◻ {ex_id}: not done yet") for line in ran_one["todo"]), (path.name, ran_one)
+            assert any(line.startswith(f"☐ {ex_id}: not done yet") for line in ran_one["todo"]), (path.name, ran_one)

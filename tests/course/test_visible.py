@@ -60,11 +60,11 @@ def test_an_unsolved_exercise_is_not_done_yet_in_one_line_and_partly_done_ones_s
 
     report, out = report_of(capsys, "00-x", [call("f", 1, expect=1), call("f", 2, expect=2)], {"f": todo})
     assert not report.done and out.splitlines()[0] == (
-        "◻ 00-x: not done yet — f raises NotImplementedError; write your code in the exercise cell above")
+        "☐ 00-x: not done yet — f raises NotImplementedError; write your code in the exercise cell above")
     report, out = report_of(capsys, "00-x", [value("a", expect=1), value("b", expect=2), call("g", 1, expect=1)],
                             {"a": 1, "b": None, "g": todo})
     assert report.done and not report.passed
-    assert out.splitlines()[:3] == ["✓ a", "◻ b is still None: not done yet", "◻ g raises NotImplementedError: not done yet"]
+    assert out.splitlines()[:3] == ["✓ a", "☐ b is still None: not done yet", "☐ g raises NotImplementedError: not done yet"]
 
 
 def test_it_never_raises_whatever_the_students_code_does(capsys):
