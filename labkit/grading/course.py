@@ -72,6 +72,19 @@ def bound_names(tree) -> set:
     return bound
 
 
+def top_level_names(tree) -> set:
+    """The names a piece of code defines at its top level (functions, classes, assignments)."""
+    defined = set()
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            defined.add(node.name)
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            for t in node.targets if isinstance(node, ast.Assign) else [node.target]:
+                if isinstance(t, ast.Name):
+                    defined.add(t.id)
+    return defined
+
+
 def free_names(source: str) -> set:
     """Names a cell reads but neither defines, imports nor gets from Python's builtins."""
     tree = ast.parse(source)

@@ -299,6 +299,8 @@ def _cell_source(namespace: dict, names) -> str | None:
     (from IPython's input history ``In``), or None outside IPython."""
     import ast
 
+    from labkit.grading.course import top_level_names
+
     history = namespace.get("In")
     if not isinstance(history, list):
         return None
@@ -307,15 +309,7 @@ def _cell_source(namespace: dict, names) -> str | None:
             tree = ast.parse(source)
         except (SyntaxError, ValueError, TypeError):
             continue
-        defined = set()
-        for node in tree.body:
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
-                defined.add(node.name)
-            elif isinstance(node, (ast.Assign, ast.AnnAssign)):
-                for t in node.targets if isinstance(node, ast.Assign) else [node.target]:
-                    if isinstance(t, ast.Name):
-                        defined.add(t.id)
-        if set(names) <= defined:
+        if set(names) <= top_level_names(tree):
             return source
     return None
 
