@@ -1,5 +1,6 @@
-"""The released course in a real browser: JupyterLab on 127.0.0.1 (with a token), driven by
-headless chromium through Playwright, as a student uses it.
+"""The released course in a real browser: the student edition's own JupyterLab (its fresh
+venv, conftest.py) on 127.0.0.1 with a token, driven by headless chromium through
+Playwright, as a student uses it.
 
 - released 06 and 07, Run All from the Run menu, reach the end with no error cell, and
   every exercise's visible check says "not done yet";
@@ -17,17 +18,13 @@ import secrets
 import shutil
 import socket
 import subprocess
-import sys
 import time
 import urllib.request
 from pathlib import Path
 
 import pytest
 
-from labkit.grading.release import release
-
-ROOT = Path(__file__).resolve().parents[2]
-NOTEBOOKS = ("06_constrained_controller.ipynb", "07_pick_and_place.ipynb")
+NOTEBOOKS = ("06_constrained_controller.ipynb", "07_pick_and_place.ipynb")  # BROWSER_NOTEBOOKS of conftest.py
 KERNEL_IDLE = """() => { const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
     const k = w && w.sessionContext && w.sessionContext.session && w.sessionContext.session.kernel;
     return Boolean(k) && k.status === 'idle'; }"""
@@ -46,12 +43,15 @@ def free_port() -> int:
 
 
 @pytest.fixture(scope="module")
-def lab(tmp_path_factory):
-    """A JupyterLab server on 127.0.0.1 serving the released 06 and 07: (base URL, token, folder)."""
+def lab(tmp_path_factory, installed_edition):
+    """JupyterLab of the student edition's own environment on 127.0.0.1, serving its
+    released 06 and 07: (base URL, token, folder)."""
+    edition, python, edition_env = installed_edition
     root = tmp_path_factory.mktemp("lab")
     course = root / "course"
+    course.mkdir()
     for name in NOTEBOOKS:
-        release(ROOT / "notebooks" / name, course)
+        shutil.copy(edition / "notebooks" / name, course / name)
     settings = root / "settings" / "@jupyterlab"
     (settings / "notebook-extension").mkdir(parents=True)
     (settings / "notebook-extension" / "tracker.jupyterlab-settings").write_text('{"windowingMode": "none"}')
@@ -59,12 +59,12 @@ def lab(tmp_path_factory):
     (settings / "apputils-extension" / "notification.jupyterlab-settings").write_text(
         '{"fetchNews": "false", "checkForUpdates": false}')
     port, token = free_port(), secrets.token_hex(16)
-    env = {**os.environ, "LABKIT_FAST": "1", "JUPYTERLAB_SETTINGS_DIR": str(root / "settings"),
+    env = {**edition_env, "LABKIT_FAST": "1", "JUPYTERLAB_SETTINGS_DIR": str(root / "settings"),
            "JUPYTERLAB_WORKSPACES_DIR": str(root / "workspaces"), "JUPYTER_RUNTIME_DIR": str(root / "runtime")}
     env.pop("MPLBACKEND", None)  # the kernel draws inline, as for a student
     log = (root / "server.log").open("w")
     server = subprocess.Popen(
-        [sys.executable, "-m", "jupyterlab", "--no-browser", "--ip=127.0.0.1", f"--port={port}",
+        [str(python), "-m", "jupyterlab", "--no-browser", "--ip=127.0.0.1", f"--port={port}",
          f"--IdentityProvider.token={token}", f"--ServerApp.root_dir={course}", "--LabApp.expose_app_in_browser=True",
          "--ServerApp.port_retries=0", *(["--allow-root"] if os.geteuid() == 0 else [])],
         cwd=course, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)

@@ -2,7 +2,6 @@
 installs from its own environment.txt, runs every notebook to the end with every exercise
 "not done yet" — and holds no answer anywhere outside labkit's own source."""
 import json
-import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -95,18 +94,17 @@ def test_a_folder_in_use_is_refused(tmp_path, capsys):
     assert (tmp_path / "busy" / "notes.txt").read_text() == "mine"
 
 
-def test_it_installs_from_its_own_environment_and_every_notebook_runs_to_the_end_unsolved(tmp_path):
-    """A fresh virtual environment from the edition's own environment.txt; every released
-    notebook runs there (LABKIT_FAST) with no error cell, each exercise "not done yet"."""
-    edition = tmp_path / "course"
-    student_edition(edition)
-    subprocess.run(["python3.11", "-m", "venv", str(edition / ".venv")], check=True)
-    py = edition / ".venv" / "bin" / "python"
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTEST", "VIRTUAL_ENV", "PYTHONPATH"))}
-    install = subprocess.run([str(py), "-m", "pip", "install", "-q", "-r", "environment.txt"], cwd=edition,
-                             env=env, capture_output=True, text=True)
-    assert install.returncode == 0, install.stderr[-3000:]
-    runner, paths = Path(__file__).with_name("run_notebooks.py"), sorted((edition / "notebooks").glob("*.ipynb"))
+BROWSER_NOTEBOOKS = ("06_constrained_controller.ipynb", "07_pick_and_place.ipynb")  # as in conftest.py
+
+
+def test_it_installs_from_its_own_environment_and_every_notebook_runs_to_the_end_unsolved(installed_edition):
+    """A fresh virtual environment from the edition's own environment.txt (conftest.py); the
+    released notebooks run there (LABKIT_FAST) with no error cell, each exercise "not done
+    yet" — these headless, 06 and 07 in JupyterLab (test_jupyterlab.py)."""
+    edition, py, env = installed_edition
+    runner = Path(__file__).with_name("run_notebooks.py")
+    paths = sorted(p for p in (edition / "notebooks").glob("*.ipynb") if p.name not in BROWSER_NOTEBOOKS)
+    assert len(paths) + len(BROWSER_NOTEBOOKS) == len(list(NOTEBOOKS.glob("*.ipynb")))
     halves = [paths[i::2] for i in range(2)]  # two kernels at a time
     runs = [subprocess.Popen([str(py), str(runner), *map(str, half)], cwd=edition, stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, env={**env, "LABKIT_FAST": "1", "MPLBACKEND": "Agg"})

@@ -1,5 +1,7 @@
 """Exercises of notebooks 01 and 02: each cell runs alone, its visible check passes with the
-reference solution and fails with a wrong one."""
+reference solution and reports a wrong one (without raising)."""
+import contextlib
+import io
 import json
 from pathlib import Path
 
@@ -22,6 +24,14 @@ def exercises():
     return out
 
 
+def run_check(check: str, ns: dict) -> str:
+    """What the visible-check cell prints in the namespace ``ns`` (it must not raise)."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(check, "check", "exec"), ns)
+    return out.getvalue()
+
+
 @pytest.mark.parametrize("source, check, meta", exercises())
 def test_exercise_cell_is_self_contained_and_checked(source, check, meta):
     assert "### BEGIN SOLUTION" in source and "### END SOLUTION" in source
@@ -29,10 +39,11 @@ def test_exercise_cell_is_self_contained_and_checked(source, check, meta):
     ns = {}
     exec(compile(source, meta["exercise"], "exec"), ns)        # alone, in a fresh namespace
     assert all(n in ns for n in meta["names"])
-    exec(compile(check, "check", "exec"), ns)                 # the reference passes
+    shown = run_check(check, ns)                              # the reference passes
+    assert f"✓ {meta['exercise']}: all " in shown and "✗" not in shown
 
     wrong = dict(ns)
     for n in meta["names"]:
         wrong[n] = "true" if isinstance(ns[n], str) else (lambda *a, **k: None)
-    with pytest.raises((AssertionError, TypeError, AttributeError, KeyError)):
-        exec(compile(check, "check", "exec"), wrong)
+    shown = run_check(check, wrong)                           # a wrong answer: reported, never raised
+    assert "✗ " in shown and f"✗ {meta['exercise']}: " in shown
