@@ -187,6 +187,19 @@ def _cmd_student_edition(args) -> int:
     return 0
 
 
+def _cmd_gradescope(args) -> int:
+    from labkit.grading.gradescope import bundle
+
+    summary = bundle(Path(args.out), args.checks)
+    if args.json:
+        _print_json(summary)
+    else:
+        print(f"wrote {summary['out']} ({summary['bytes'] / 1e6:.1f} MB, {summary['files']} files): setup.sh, "
+              f"run_autograder, labkit, environment.txt and the hidden checks {', '.join(summary['checks'])}; "
+              f"upload it as the assignment's autograder")
+    return 0
+
+
 def _cmd_course(args) -> int:
     from labkit.grading.course import check_course
     from labkit.resources import course_dir
@@ -305,6 +318,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--notebooks", help="the instructor notebooks (default: ./notebooks, then the checkout's)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_student_edition)
+
+    s = sub.add_parser("gradescope", help="write the Gradescope autograder bundle (setup.sh, run_autograder, "
+                                         "labkit, the hidden checks)")
+    s.add_argument("--out", required=True, help="the .zip to write, e.g. autograder.zip")
+    s.add_argument("--checks", help="the hidden checks (default: $LABKIT_CHECKS, ./tests/checks, the checkout's)")
+    s.add_argument("--json", action="store_true")
+    s.set_defaults(fn=_cmd_gradescope)
 
     s = sub.add_parser("course", help="check the course after an edit: notebooks against the hidden checks")
     s.add_argument("action", choices=["check"])

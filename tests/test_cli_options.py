@@ -98,6 +98,7 @@ EXAMPLES = [
     (["student-edition", "--out", "{tmp}", "--notebooks", "{notebooks}", "--json"], 0),
     (["grade", "{class}", "--out", "{tmp}", "--jobs", "2", "--json"], 0),
     (["course", "check", "--notebooks", "{notebooks}", "--checks", "{checks}"], 0),
+    (["gradescope", "--out", "{zip}", "--checks", "{checks}", "--json"], 0),
 ]
 
 
@@ -119,7 +120,7 @@ def test_every_option_and_choice_is_exercised():
 @pytest.mark.parametrize("argv, code", EXAMPLES, ids=[" ".join(a[:3]) for a, _ in EXAMPLES])
 def test_every_example_runs(argv, code, tmp_path, submissions, one_notebook, capsys):
     fill = {"{tmp}": str(tmp_path / "out"), "{class}": str(submissions), "{notebooks}": str(ROOT / "notebooks"),
-            "{video}": str(tmp_path / "run.mp4"), "{one_notebook}": str(one_notebook),
+            "{video}": str(tmp_path / "run.mp4"), "{one_notebook}": str(one_notebook), "{zip}": str(tmp_path / "a.zip"),
             "{scene}": str(ROOT / "assets" / "scenes" / "assistive.toml"), "{checks}": str(ROOT / "tests" / "checks")}
     argv = [fill.get(a, a) for a in argv]
     assert main(argv) == code
