@@ -85,6 +85,40 @@ def top_level_names(tree) -> set:
     return defined
 
 
+_NAME_ERROR = re.compile(r"NameError: name '([A-Za-z_]\w*)' is not defined")
+
+
+def defined_elsewhere(nb: dict, source: str, error: str) -> str | None:
+    """Why an exercise cell failed with a ``NameError`` (in ``error``, the error's text) when
+    another cell of the same notebook defines or imports that name: the words for the
+    feedback, else None.
+
+    >>> nb = {"cells": [{"cell_type": "code", "source": "def helper(x):\\n    return x"},
+    ...                 {"cell_type": "code", "source": "def f(x):\\n    return helper(x)"}]}
+    >>> print(defined_elsewhere(nb, nb["cells"][1]["source"], "NameError: name 'helper' is not defined"))
+    helper is defined in another cell of the notebook (cell 0: `def helper(x):`), not in this exercise cell; the grader runs each exercise cell alone, so define or import helper inside it
+    """
+    found = _NAME_ERROR.search(error or "")
+    if not found:
+        return None
+    name = found.group(1)
+    for i, cell in enumerate(nb.get("cells", [])):
+        text = cell_source(cell)
+        if cell.get("cell_type") != "code" or text == source:
+            continue
+        try:
+            tree = ast.parse(text)
+        except SyntaxError:
+            continue
+        imported = {(a.asname or a.name).split(".")[0] for node in tree.body
+                    if isinstance(node, (ast.Import, ast.ImportFrom)) for a in node.names}
+        if name in top_level_names(tree) | imported:
+            first = next((ln.strip() for ln in text.splitlines() if name in ln), text.strip().splitlines()[0])
+            return (f"{name} is defined in another cell of the notebook (cell {i}: `{first[:60]}`), not in this "
+                    f"exercise cell; the grader runs each exercise cell alone, so define or import {name} inside it")
+    return None
+
+
 def free_names(source: str) -> set:
     """Names a cell reads but neither defines, imports nor gets from Python's builtins."""
     tree = ast.parse(source)
