@@ -20,6 +20,7 @@ from labkit.errors import LabkitError
 from labkit.registry import collect, select
 
 SOURCES = (
+    "labkit.viz",
     "labkit.ltl.draw",
     "labkit.planning.viz",
     "labkit.control.viz",

@@ -240,6 +240,7 @@ def scale_figure(study=None, hard=None):
         [(2, 4), (2, 8), (3, 6), (3, 12), (4, 8), (4, 12), (5, 10), (6, 8), (6, 12)]
     budget = 60_000 if fast_mode() else 200_000
     study = sorted(study or scale_study(points, budget=budget), key=lambda e: e["R_nodes"]["total"])
+    budget = study[0].get("budget", budget)
     nodes, seconds = (10_000, 1.0) if fast_mode() else (30_000, 3.0)
     hard = hard or hard_study(reps=1, max_nodes=nodes, timeout=seconds)
     fig = plt.figure(figsize=(11, 8.6))
