@@ -17,7 +17,7 @@ Q_READY = np.array([3.413, 3.458, 1.142, 3.397, -0.963, 1.309])
 
 
 def _setup():
-    from labkit.control import Controller, simulate
+    from labkit.control import Controller, Goal, simulate
     from labkit.execution import arrangement_positions, location_goal
     from labkit.planning import load_scene
     from labkit.robot import jaco
@@ -26,6 +26,8 @@ def _setup():
     arm = jaco(base=scene.robot.pose())
     # Over the meat in prep, as the executor builds it: the other three objects are cylinders.
     goal = location_goal(scene, "prep", scene.table.top + 0.10, arrangement_positions(scene), skip={"meat"})
+    # the paper's planes: labkit's keep-out plane in front of the person is left out here
+    goal = Goal(goal.region, goal.height, [p for p in goal.keep_out if p.name != "person"], goal.cylinders)
     assert len(goal.keep_out) + 4 == 7 and len(goal.cylinders) == 3
     # The states of a real control loop (100 Hz), so that warm starts are as in use.
     log = simulate(Controller(arm), Q_READY + 0.2, goal, duration=3.0, dt=0.01)

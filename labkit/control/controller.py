@@ -33,6 +33,16 @@ The paper's task only fixes the height; a gripper that reaches the height tilted
 sideways cannot close around an object standing on the table, nor set one down upright.
 The yaw about the vertical stays free. Turn it off for the planar arm.
 
+**Departure from the paper (a grasp across the narrow side):** a goal with a
+``grip_axis`` ``u`` (a horizontal unit vector) adds ``w_yaw |J_y q_dot + eta e_y|^2`` to
+the cost, with ``e_y = x . (z_w x u)`` the sine of the hand's yaw error -- ``x`` the
+tool's x axis, along which the three fingers close (the thumb opposite the other two),
+``z_w`` the world's vertical -- and ``J_y = (x x (z_w x u))^T J_w`` its Jacobian
+(``x_dot = w x x``). It turns the hand about the vertical until its fingers close along
+``u`` (either sign), so that they close across the object's narrower side; like the
+gripper-down term it is a cost, not a constraint. Goals without ``grip_axis`` leave the
+yaw free, as in the paper.
+
 **Departure from the paper (a local controller near its joint limits):** the cost also
 holds a joint-limit repulsion ``w_limit s_i^2 (q_dot_i - k_limit band s_i sign_i)^2`` for
 every joint with finite limits, where ``s_i = max(0, 1 - dist_i / band)`` is how deep
@@ -87,13 +97,15 @@ class Goal:
     ``region`` is the target box (its lateral planes become keep-in rows); ``height`` the
     target end-effector height (default: the region's centre z); ``keep_out`` the planes
     the end effector must stay on the positive side of; ``cylinders`` one semi-infinite
-    cylinder per non-manipulated object.
+    cylinder per non-manipulated object; ``grip_axis`` the horizontal direction the
+    fingers must close along (the yaw term of the module docstring; ``None``: yaw free).
     """
 
     region: Region
     height: float | None = None
     keep_out: tuple = ()
     cylinders: tuple = ()
+    grip_axis: np.ndarray | None = None
 
     def __post_init__(self):
         if not isinstance(self.region, Region):
@@ -107,6 +119,13 @@ class Goal:
         for cyl in self.cylinders:
             if not isinstance(cyl, Cylinder):
                 raise ControlError(f"Goal.cylinders holds a {type(cyl).__name__}, expected Cylinder")
+        if self.grip_axis is not None:  # the yaw term (module docstring): a horizontal unit vector
+            u = np.asarray(self.grip_axis, dtype=float).reshape(-1)
+            if u.shape != (3,) or not np.isfinite(u).all() or np.hypot(u[0], u[1]) < 1e-9:
+                raise ControlError(f"Goal.grip_axis must be 3 finite numbers with a horizontal part, got {self.grip_axis!r}")
+            u = np.array([u[0], u[1], 0.0]) / np.hypot(u[0], u[1])
+            u.setflags(write=False)
+            object.__setattr__(self, "grip_axis", u)
 
     def row_names(self) -> tuple:
         """Names of the VFI rows in order: region faces, keep-out planes, cylinder sides, tops."""
@@ -192,6 +211,7 @@ class Controller:
     max_approach : float — largest approach speed a violated region row demands (m/s).
     w_limit, limit_band, k_limit : float — joint-limit repulsion (see the module docstring):
         weight (default 10, 0 turns it off), band width (rad, default 0.35) and gain (1/s, default 1).
+    w_yaw : float — weight of the yaw term of goals with a ``grip_axis`` (module docstring).
 
     Examples
     --------
@@ -209,7 +229,7 @@ class Controller:
     def __init__(self, arm, eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, *,
                  backend: str = "osqp", point_down: bool = True, w_down: float = 1.0,
                  eta_joint: float | None = None, max_approach: float = 0.15,
-                 w_limit: float = 10.0, limit_band: float = 0.35, k_limit: float = 1.0):
+                 w_limit: float = 10.0, limit_band: float = 0.35, k_limit: float = 1.0, w_yaw: float = 1.0):
         if not (eta > 0 and lam >= 0 and d_safe >= 0 and max_approach > 0 and w_down >= 0
                 and w_limit >= 0 and limit_band > 0 and k_limit >= 0):
             raise ControlError(f"need eta > 0, lam >= 0, d_safe >= 0, max_approach > 0, w_down >= 0, "
@@ -219,6 +239,7 @@ class Controller:
         self.arm, self.eta, self.lam, self.d_safe = arm, float(eta), float(lam), float(d_safe)
         self.backend, self.point_down, self.w_down = backend, bool(point_down), float(w_down)
         self._sqrt_w_down = float(np.sqrt(self.w_down))
+        self._sqrt_w_yaw = float(np.sqrt(max(float(w_yaw), 0.0)))
         self.eta_joint = self.eta if eta_joint is None else float(eta_joint)
         self.max_approach = float(max_approach)
         self.w_limit, self.limit_band, self.k_limit = float(w_limit), float(limit_band), float(k_limit)
@@ -288,6 +309,9 @@ class Controller:
                 s = self._sqrt_w_limit * (lo + hi)
                 A[rows + np.arange(len(joints)), joints] = s
                 b[rows:] = -s * (self.k_limit * band) * (lo - hi)
+        if goal.grip_axis is not None:  # the yaw term (module docstring), one more cost row
+            row, value, _ = yaw_row(pose, jac, goal.grip_axis, self._sqrt_w_yaw, eta)
+            A, b = np.vstack([A, row]), np.append(b, value)
         lower, upper = joint_box(self.arm, q, self.eta_joint)
         down = acos(min(1.0, max(-1.0, -float(pose[2, 2]))))
         return QP(A, b, self.lam, W, w, lower, upper), (float(x_tilde), down, p.copy(), clearance, on)
@@ -326,6 +350,23 @@ class Controller:
         residual = qp.w - qp.W @ qdot
         return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._arrays.names, clearance, on,
                           residual, on & (residual <= 1e-6), qp, seconds)
+
+
+def yaw_row(pose, jac, grip_axis, weight: float = 1.0, eta: float = 1.0) -> tuple:
+    """The yaw term's cost row ``(weight J_y, weight eta e_y)`` and the error ``e_y`` (module
+    docstring): ``e_y`` is the sine of the angle about the vertical between the tool's x
+    axis and ``grip_axis`` (either sign of it); ``jac`` the geometric Jacobian (6, n).
+
+    >>> J = np.zeros((6, 1)); J[5, 0] = 1.0          # one joint turning about the vertical
+    >>> row, value, e = yaw_row(np.eye(4), J, [1.0, 1.0, 0.0])
+    >>> round(e, 6), row.round(6).tolist()          # 45 deg off; turning +z reduces the error
+    (-0.707107, [0.707107])
+    """
+    u = np.asarray(grip_axis, dtype=float)
+    v = np.array([-u[1], u[0], 0.0]) / np.hypot(u[0], u[1])  # z_w x u
+    x = np.asarray(pose, dtype=float)[:3, 0]
+    e = float(x @ v)
+    return weight * (np.cross(x, v) @ jac[3:]), weight * eta * e, e
 
 
 def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float = 0.01, until=None):

@@ -7,19 +7,21 @@ notebook 06's kinematic loop and the simulator of :mod:`labkit.sim`:
 - :mod:`~labkit.execution.params` — :class:`Params`, every number of an execution.
 - :mod:`~labkit.execution.phases` — the phases of each plan step (:func:`motion_phases`).
 - :mod:`~labkit.execution.goals` — controller goals from a scene and the current object
-  positions: keep-out planes, the target region, a cylinder per obstacle (eq. 3-6).
+  positions: keep-out planes, the target region (its free part), a cylinder per obstacle
+  (eq. 3-6), the direction a grasp closes along.
+- :mod:`~labkit.execution.bodies` — the table, the walls and the seated person as primitives.
 - :mod:`~labkit.execution.events` — what a person does to the scene mid-run.
 - :mod:`~labkit.execution.judge` — the verdict of a run from what was observed.
 
 Imports ``labkit.planning``, ``labkit.control`` and ``labkit.robot``; never pybullet.
 """
-from labkit.execution.events import Displacement, parse_displace
-from labkit.execution.goals import (arrangement_positions, keep_out_planes, location_goal, phase_height,
-                                    reach_goal)
+from labkit.execution.events import DisplaceError, Displacement, parse_displace
+from labkit.execution.goals import (RegionBlocked, arrangement_positions, free_region, grip_axis, keep_out_planes,
+                                    location_goal, phase_height, reach_goal)
 from labkit.execution.judge import Verdict, judge, limit_report
 from labkit.execution.params import CONTROL_PERIOD, Params
 from labkit.execution.phases import Phase, PlanStepError, motion_phases
 
-__all__ = ["CONTROL_PERIOD", "Displacement", "Params", "Phase", "PlanStepError", "Verdict",
-           "arrangement_positions", "judge", "keep_out_planes", "limit_report", "location_goal",
-           "motion_phases", "parse_displace", "phase_height", "reach_goal"]
+__all__ = ["CONTROL_PERIOD", "DisplaceError", "Displacement", "Params", "Phase", "PlanStepError", "RegionBlocked",
+           "Verdict", "arrangement_positions", "free_region", "grip_axis", "judge", "keep_out_planes",
+           "limit_report", "location_goal", "motion_phases", "parse_displace", "phase_height", "reach_goal"]

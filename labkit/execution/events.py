@@ -16,8 +16,9 @@ from labkit.execution.params import CONTROL_PERIOD
 _NUMBER = r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
 _DISPLACE = re.compile(rf"^\s*([A-Za-z_][\w\-]*)\s*:\s*{_NUMBER}\s*,\s*{_NUMBER}\s*@\s*(\d+)\s*$")
 
-#: Largest horizontal shift a displacement may make (m): beyond it the object leaves the table.
-MAX_SHIFT = 0.5
+class DisplaceError(LabkitError):
+    """A displacement refused when it is due: the object is in the gripper, or would end up
+    in another body or off the table."""
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,10 @@ class Displacement:
         """``object``, ``dx``, ``dy`` (m) and ``step``."""
         return {"object": self.name, "dx": self.dx, "dy": self.dy, "step": self.step}
 
+    def text(self) -> str:
+        """The ``OBJECT:DX,DY@STEP`` form."""
+        return f"{self.name}:{self.dx:g},{self.dy:g}@{self.step}"
+
 
 def parse_displace(text: str, scene) -> Displacement:
     """Parse ``OBJECT:DX,DY@STEP`` (metres, control step index) against ``scene``.
@@ -41,11 +46,13 @@ def parse_displace(text: str, scene) -> Displacement:
     >>> parse_displace("book:0.05,-0.02@300", load_scene())
     Displacement(name='book', dx=0.05, dy=-0.02, step=300)
 
+    Whether the object may go there is checked when the step comes (the executor refuses
+    a move into another body or off the table with a :class:`DisplaceError`).
+
     Raises
     ------
     LabkitError
-        malformed text, or a shift beyond :data:`MAX_SHIFT`; SceneError for an object
-        the scene does not have.
+        malformed text; SceneError for an object the scene does not have.
     """
     m = _DISPLACE.match(text or "")
     if m is None:
@@ -56,8 +63,4 @@ def parse_displace(text: str, scene) -> Displacement:
         scene.object(name)
     except SceneError as exc:
         raise SceneError(f"--displace {text!r}: {exc}") from None
-    dx, dy = float(dx), float(dy)
-    if max(abs(dx), abs(dy)) > MAX_SHIFT:
-        raise LabkitError(f"--displace {text!r}: a shift of more than {MAX_SHIFT:g} m would push {name} "
-                          f"off the table")
-    return Displacement(name, dx, dy, int(step))
+    return Displacement(name, float(dx), float(dy), int(step))

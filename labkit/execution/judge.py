@@ -5,8 +5,11 @@ plan promised: the arrangement of the objects at the start and at the end of eve
 step, read from where the objects are. Their letters (one letter function:
 :func:`labkit.planning.letter_function`) form the observed word, which the task's DFA —
 the one the plan was searched with — must accept. ``success`` also needs every step
-completed, the final arrangement the plan's, no negative clearance and no joint limit
-exceeded; :meth:`Verdict.reasons` says in words what failed.
+completed, every object the plan moves ending where the plan put it (and every other
+object where it was, unless a person moved it by hand: then what the task asked is
+judged by the trace alone), no negative clearance of any robot link, no link deeper
+than the grip tolerance in any body, and no joint limit exceeded; :meth:`Verdict.reasons`
+says in words what failed.
 """
 from __future__ import annotations
 
@@ -21,8 +24,10 @@ from labkit.planning import letter_function
 class Verdict:
     """``completed`` (every step done), the observed ``word`` (v0's letter first) and the
     DFA ``dfa_run`` over it, ``trace_accepted``, the ``final`` and ``planned_final``
-    arrangements, ``min_clearance`` (m, ``None`` if nothing was measured), ``limits_ok``
-    and ``error`` (the failed step's message, if any)."""
+    arrangements, ``min_clearance`` (m, ``None`` if nothing was measured) and where it was
+    reached (``clearance_at``, e.g. ``"wrist to table"``), ``limits_ok``, ``error`` (the
+    failed step's message, if any), ``max_penetration`` (m) and its ``penetration_tol``,
+    the objects ``moved`` by the plan and those ``moved_by_hand`` (displaced)."""
 
     completed: bool
     word: tuple
@@ -33,6 +38,11 @@ class Verdict:
     min_clearance: float | None
     limits_ok: bool
     error: str | None = None
+    max_penetration: float = 0.0
+    penetration_tol: float = 1e-3
+    moved: tuple = ()
+    moved_by_hand: tuple = ()
+    clearance_at: str | None = None
 
     @property
     def arrangement_matches(self) -> bool:
@@ -41,7 +51,7 @@ class Verdict:
 
     @property
     def success(self) -> bool:
-        """All of: completed, trace accepted, final arrangement as planned, clear, within limits."""
+        """All of: completed, trace accepted, the objects where they should be, clear, within limits."""
         return not self.reasons()
 
     def reasons(self) -> list:
@@ -52,17 +62,24 @@ class Verdict:
         elif not self.trace_accepted:
             out.append(f"the observed word is not accepted by the task's DFA (run {list(self.dfa_run)})")
         for name in self.planned_final:
+            if name in self.moved_by_hand and name not in self.moved:
+                continue  # moved by a person, never touched by the plan
             if self.final.get(name) != self.planned_final[name]:
                 out.append(f"{name} ended in {self.final.get(name)}, the plan put it in {self.planned_final[name]}")
         if self.min_clearance is not None and self.min_clearance < 0.0:
-            out.append(f"the robot touched an obstacle (min clearance {self.min_clearance * 1000:.1f} mm)")
+            at = f", {self.clearance_at}" if self.clearance_at else ""
+            out.append(f"the robot touched an obstacle (min clearance {self.min_clearance * 1000:.1f} mm{at})")
+        if self.max_penetration > self.penetration_tol:
+            out.append(f"a robot link went {self.max_penetration * 1000:.1f} mm into a body "
+                       f"(tolerance {self.penetration_tol * 1000:g} mm)")
         if not self.limits_ok:
             out.append("a joint position or velocity limit was exceeded")
         return out
 
 
 def judge(plan, scene, observed, *, completed: bool, min_clearance=None, limits_ok: bool = True,
-          error: str | None = None) -> Verdict:
+          error: str | None = None, max_penetration: float = 0.0, penetration_tol: float = 1e-3,
+          moved_by_hand=(), clearance_at: str | None = None) -> Verdict:
     """Judge a run of ``plan`` in ``scene`` from the ``observed`` arrangements.
 
     Parameters
@@ -73,15 +90,21 @@ def judge(plan, scene, observed, *, completed: bool, min_clearance=None, limits_
     completed : bool
         every step of the plan finished.
     min_clearance : float or None
-        smallest clearance of the run (m).
+        smallest clearance of the run (m), reached at ``clearance_at`` (text).
+    max_penetration, penetration_tol : float
+        the deepest a robot link went into a body (m), and how deep a grip may go.
+    moved_by_hand : iterable of str
+        objects a person displaced during the run.
     """
     objects = scene.object_names
     letter = letter_function(plan.task.aps, objects, scene.label_map)
     word = tuple(letter(tuple(a.get(o) for o in objects)) for a in observed)
     dfa = plan.task.dfa
     final = dict(observed[-1]) if observed else plan.initial_arrangement
+    moved = tuple(dict.fromkeys(step.target for step in plan.steps if step.target))
     return Verdict(bool(completed), word, tuple(dfa.run(word)), bool(completed and dfa.accepts(word)), final,
-                   plan.final_arrangement, min_clearance, bool(limits_ok), error)
+                   plan.final_arrangement, min_clearance, bool(limits_ok), error, float(max_penetration),
+                   float(penetration_tol), moved, tuple(dict.fromkeys(moved_by_hand)), clearance_at)
 
 
 def limit_report(arm, q, qd) -> dict:

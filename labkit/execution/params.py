@@ -14,11 +14,17 @@ class Params:
     ``eta``/``lam``: gain and damping of eq. (2); ``d_safe``: VFI margin (m); ``backend``:
     the QP solver of the control loop (:data:`labkit.control.qp.BACKENDS`); ``travel``:
     end-effector height above the table for travel (m); ``tol``: height tolerance of a
-    goal (m); ``angle_tol``: largest tilt of the gripper from straight down at a goal
-    (rad); ``timeout``: longest phase (s); ``release_gap``: height of the object's bottom
-    above the table when it is released (m); ``wall_margin``: the end effector's safe
-    distance to a wall (m); ``table_margin``: its safe height above the table (the open
-    fingertips reach 0.032 m past it); ``finger_speed``: finger joint speed (rad/s).
+    goal (m), ``place_tol`` that of a place (so that a placed object falls less than
+    ``release_gap`` + ``place_tol`` when it is let go); ``angle_tol``: largest tilt of the gripper from straight down at a goal
+    (rad); ``timeout``: longest phase (s); ``stall_time``: a reach phase that makes no
+    progress of ``stall_progress`` (m) towards its goal for this long (s) stops, saying
+    what holds it back; ``release_gap``: height of the object's bottom above the table
+    when it is released (m); ``wall_margin``: the end effector's safe distance to a wall
+    (m); ``person_margin``: to the person's front (m); ``table_margin``: its safe height
+    above the table (the open fingertips reach 0.037 m past it); ``finger_speed``: finger
+    joint speed (rad/s); ``grip_tolerance``: the deepest any finger may go into an object
+    (m); ``w_yaw``: weight of the controller's yaw term while grasping; ``yaw_tol``: the
+    hand's largest yaw error (rad) before it descends to grasp.
 
     >>> Params().travel, Params(eta=4.0).eta
     (0.2, 4.0)
@@ -30,9 +36,16 @@ class Params:
     backend: str = "osqp"
     travel: float = 0.20
     tol: float = 0.004
+    place_tol: float = 0.0004
     angle_tol: float = 0.03
     timeout: float = 25.0
-    release_gap: float = 0.003
+    stall_time: float = 2.0
+    stall_progress: float = 0.001
+    release_gap: float = 0.0003
     wall_margin: float = 0.09
+    person_margin: float = 0.09
     table_margin: float = 0.036
     finger_speed: float = 1.0
+    grip_tolerance: float = 0.001
+    w_yaw: float = 1.0
+    yaw_tol: float = 0.03

@@ -18,12 +18,16 @@ keep-in box). Sizes are full edge lengths; :attr:`Location.extents` are half siz
 The table top is ``table.centre[2] + table.size[2] / 2``.
 
 Loading checks every field and raises :class:`~labkit.errors.SceneError` naming it
-(``locations[2].centre``, ``objects.meat.at``, ``tasks.task1``, ...): a malformed file,
-a missing or mistyped field, duplicate names, two objects in one location, an object in
-no location, a region off the table or out of the arm's reach (every corner of its top
-face within ``reach`` of the shoulder), overlapping regions, an object that does not fit
-its region or the gripper, and a task formula naming an unknown object or label (with
-the closest known name suggested).
+(``locations[2].centre``, ``objects.meat.at``, ``tasks.task1``, ...) and the number at
+fault in plain units: a malformed file, a missing or mistyped field, an unknown robot
+model, duplicate names, two objects in one location, an object in no location, a region
+off the table or out of the arm's reach (every corner of its top face within ``reach``
+of the shoulder, and its centre reachable with the gripper pointing down at every
+working height, :data:`WORK_HEIGHTS`, by the kinematics the controller uses:
+:func:`labkit.robot.reach.reach_down`), a region lower than an object, ``inter`` too
+low above the table (:data:`INTER_CLEARANCE`) or not reachable with the gripper down,
+overlapping regions, an object that does not fit its region or the gripper, and a task
+formula naming an unknown object or label (with the closest known name suggested).
 
 Examples
 --------
@@ -56,6 +60,18 @@ INTER = "inter"
 
 DEFAULT_SCENE = scene_file("assistive")
 """The paper's assistive scene (§4, Figure 5), shipped as package data."""
+
+MODELS = ("j2n6s300",)
+"""The robot models labkit has the kinematics of: the Kinova JACO2 6-DOF."""
+
+WORK_HEIGHTS = (0.04, 0.20)
+"""Heights above the table top (m) the end effector works at over a region: grasping and
+placing (from about 4 cm) and travelling (20 cm); each region's centre must be reachable
+with the gripper down at both."""
+
+INTER_CLEARANCE = 0.10
+"""How far (m) ``inter`` must be above the top of the tallest object standing on the table:
+the hand carries objects there."""
 
 
 @dataclass(frozen=True)
@@ -414,20 +430,42 @@ def parse_scene(text: str, path: str | None = None) -> Scene:
     return scene
 
 
+def _xyz(point) -> str:
+    """A point in plain units, e.g. ``(0.000, -0.020, 1.050) m``."""
+    return "(" + ", ".join(f"{float(v):.3f}" for v in point) + ") m"
+
+
 def _validate(scene: Scene) -> None:
     """Geometric and logical checks of a parsed scene (see the module docstring)."""
+    from labkit.robot.reach import jaco_reaches_down
+
     objects, names = scene.object_names, scene.location_names
     _check_arrangement({o: scene.initial[o] for o in objects}, objects, names, "objects")
+    if scene.robot.model not in MODELS:
+        raise SceneError(f"robot.model: unknown model {scene.robot.model!r}; labkit has the kinematics of "
+                         f"{', '.join(MODELS)}")
     (tx, ty, _), (thx, thy, _) = scene.table.centre, scene.table.extents
     shoulder = scene.robot.shoulder
     reach = scene.robot.reach
+    base = scene.robot.pose()
+    top = scene.table.top
 
     def far(point) -> float:
         return math.dist(point, shoulder)
 
     if far(scene.inter) > reach:
-        raise SceneError(f"inter.position: {far(scene.inter):.3f} m from the shoulder, beyond the "
-                         f"reach {reach} m")
+        raise SceneError(f"inter.position: {_xyz(scene.inter)} is {far(scene.inter):.3f} m from the shoulder, "
+                         f"beyond the reach {reach:g} m")
+    tallest = max(obj.size[2] for obj in scene.objects)
+    if scene.inter[2] < top + tallest + INTER_CLEARANCE:
+        below = "below" if scene.inter[2] < top else "above"
+        raise SceneError(f"inter.position: {_xyz(scene.inter)} is {abs(scene.inter[2] - top):.3f} m {below} the "
+                         f"table top at {top:.3f} m; the hand carries objects there, so it must be at least "
+                         f"{tallest + INTER_CLEARANCE:.3f} m above it (the tallest object, {tallest:.3f} m, "
+                         f"+ {INTER_CLEARANCE:g} m)")
+    if not jaco_reaches_down(base, scene.inter):
+        raise SceneError(f"inter.position: {_xyz(scene.inter)} is not reachable with the gripper pointing down "
+                         f"({far(scene.inter):.3f} m from the shoulder)")
     for loc in scene.locations:
         where = f"locations.{loc.name}"
         (x0, y0, z), (x1, y1, _) = loc.box()
@@ -437,7 +475,17 @@ def _validate(scene: Scene) -> None:
         worst = max(far(c) for c in corners)
         if worst > reach:
             raise SceneError(f"{where}.centre: region {loc.name!r} is out of reach ({worst:.3f} m "
-                             f"from the shoulder, reach {reach} m)")
+                             f"from the shoulder, reach {reach:g} m)")
+        for height in WORK_HEIGHTS:
+            point = (loc.centre[0], loc.centre[1], top + height)
+            if not jaco_reaches_down(base, point):
+                raise SceneError(f"{where}.centre: region {loc.name!r} is out of reach with the gripper pointing "
+                                 f"down: its centre {height:.2f} m above the table, {_xyz(point)}, is "
+                                 f"{far(point):.3f} m from the shoulder")
+        low = [obj for obj in scene.objects if obj.size[2] > loc.size[2]]
+        if low:
+            raise SceneError(f"{where}.size: region {loc.name!r} is {loc.size[2]:.3f} m high, lower than "
+                             f"{low[0].name!r} ({low[0].size[2]:.3f} m): an object set down there would not be in it")
     for i, a in enumerate(scene.locations):
         (ax0, ay0, _), (ax1, ay1, _) = a.box()
         for b in scene.locations[i + 1:]:

@@ -107,6 +107,12 @@ def finger_frame(k: int) -> np.ndarray:
     return _pose(_rz(phi), (FINGER_RADIUS * np.cos(phi), FINGER_RADIUS * np.sin(phi), FINGER_BASE_Z))
 
 
+def finger_pose(k: int, q: float) -> np.ndarray:
+    """Pose of finger k's link in DH frame 6 at proximal joint angle ``q`` (rad; the joint
+    turns about the link's -y axis, so a growing ``q`` closes the finger)."""
+    return finger_frame(k) @ _pose(_ry(-q))
+
+
 def finger_points(q: float) -> np.ndarray:
     """Base, knuckle and tip of a finger at joint angle ``q`` in its joint frame (3, 3)."""
     a1 = FINGER_OPEN_TILT - q
@@ -158,6 +164,10 @@ def link_shapes() -> list[Shape]:
 GRIPPER_RADIUS = FINGER_RADIUS + float(finger_points(0.0)[:, 0].max()) + FINGER_THICK / 2
 #: How far the open fingertips reach past the end-effector point along the approach axis (m).
 FINGERTIP_DEPTH = float(finger_points(0.0)[2, 2] + FINGER_BASE_Z + FINGER_THICK / 2)
+#: How far the open fingers' knuckles are before the end-effector point along the approach
+#: axis (m): the open hand is widest from there to the tips, so an object whose top is
+#: beyond the knuckles fits between the open fingers.
+KNUCKLE_HEIGHT = -float(finger_points(0.0)[1, 2] + FINGER_BASE_Z)
 
 
 def fingertip_reach(q: float) -> float:

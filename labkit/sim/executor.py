@@ -3,41 +3,59 @@
 Each plan step (:attr:`labkit.planning.Plan.steps`) runs as its phases
 (:func:`labkit.execution.motion_phases`): a *reach* phase is the VFI controller of
 eq. (2) driving the end effector to the goal of :func:`labkit.execution.reach_goal`,
-built from the object positions read from PyBullet at every control step (and rebuilt
-as soon as any of them has moved by 0.5 mm, so a moved object is avoided and a displaced
-object to be grasped is followed); a *close* or *open* phase moves the fingers. A reach
-phase ends when the end effector is inside the region, within ``tol`` of the height and
-pointing down; one that does not finish within ``timeout`` seconds fails the step with a
-:class:`~labkit.errors.SimulationError` naming where the arm stood.
+built from the object poses read from PyBullet at every control step (and rebuilt as
+soon as any of them has moved by 0.5 mm, so a moved object is avoided and a displaced
+object to be grasped is followed); a *close* or *open* phase moves the fingers.
+
+A reach phase ends when the end effector is inside the region, within ``tol`` of the
+height and pointing down (and, grasping, turned to the object: the hand first turns at
+the travel height, then descends). It fails the step with a
+:class:`~labkit.errors.SimulationError` that says why: at once when the target region
+has no free spot (naming the object in the way), after ``stall_time`` without progress
+(naming the constraints that hold the hand back), after ``timeout`` at the latest.
+
+Grasping (:mod:`labkit.sim.grip`): each finger closes until it touches the object (by
+geometry), and the object is attached to the hand only once PyBullet sees the fingers
+touching it: from then on it is part of the hand, massless to PyBullet and put at its
+grasp pose in the hand every control step (no friction grasp is simulated, and nothing
+sags or slips). Placing: the object is let go at rest, at most ``release_gap`` +
+``place_tol`` above the table, with its mass back, and the fingers open.
 
 Integration: every control period (10 ms, Kinova's 100 Hz) the QP's joint velocity is
 integrated exactly (``q += q_dot * dt``) and written into PyBullet with
 ``resetJointState`` (position and velocity), while velocity motors carry the same
-``q_dot`` through the physics step so that the held object, welded to the hand by a
-fixed constraint, follows. (From GRASP to PLACE, PyBullet ignores contacts between that
-object and the robot: the fingers close onto it kinematically.) We reset kinematically
-rather than trust motor tracking because the controller is kinematic (the paper's robot
-takes velocity commands), the limits are then checked on exactly the commanded signal,
-and the run stays bit-for-bit repeatable with the fixed time step.
+``q_dot`` through the physics step. We reset kinematically rather than trust motor
+tracking because the controller is kinematic (the paper's robot takes velocity
+commands), the limits are then checked on exactly the commanded signal, and the run
+stays bit-for-bit repeatable with the fixed time step. Every control step the clearance
+monitor (:mod:`labkit.sim.clearance`) measures every robot link against every body.
 """
 from __future__ import annotations
+
+from math import asin
 
 import numpy as np
 import pybullet as p
 
 from labkit.control import Controller
+from labkit.control.controller import yaw_row
 from labkit.errors import SimulationError
-from labkit.execution import CONTROL_PERIOD, Params, motion_phases, reach_goal
-from labkit.planning import GRASP, INTER, PLACE
+from labkit.execution import (CONTROL_PERIOD, DisplaceError, Params, RegionBlocked, grip_axis, motion_phases,
+                              reach_goal)
+from labkit.execution.bodies import static_parts
+from labkit.planning import GRASP, PLACE
 from labkit.robot.jaco import jaco
-from labkit.robot.shapes import closing_angle, finger_frame
+from labkit.robot.shapes import FINGER_Q_MAX
 from labkit.sim.camera import overview_camera, render
-from labkit.sim.clearance import GRIPPER_LINKS, ClearanceMonitor
+from labkit.sim.clearance import ClearanceMonitor
+from labkit.sim.grip import FINGERS, contact_angles, finger_contacts, holds
 from labkit.sim.record import Execution, Recorder, StepRecord
-from labkit.sim.world import TIME_STEP, home_configuration, pose_matrix
+from labkit.sim.world import TIME_STEP, home_configuration, pose_matrices, quaternion
 
 #: Object motion (m) below which a goal is not rebuilt.
 GOAL_RESOLUTION = 5e-4
+#: Metres of progress a radian of the gripper's tilt or yaw counts for (the hand is ~10 cm).
+ANGLE_SCALE = 0.1
 
 
 class Executor:
@@ -64,50 +82,58 @@ class Executor:
         self.world, self.scene, self.params, self.displace = world, scene, params, displace
         self.arm = jaco(base=scene.robot.pose())
         self.controller = Controller(self.arm, eta=params.eta, lam=params.lam, d_safe=params.d_safe,
-                                     backend=params.backend)
+                                     backend=params.backend, w_yaw=params.w_yaw)
         self.q = np.array(home_configuration(scene) if q0 is None else q0, dtype=float)
-        self.held, self.constraint, self.offset = None, None, 0.0  # offset: EE z - held object's bottom z
+        self.held, self.grasp_pose, self.offset = None, None, 0.0  # offset: EE z - held object's bottom z
+        self.grip = None          # the object being grasped, carried or placed (grip pairs of the monitor)
+        self.moved_by_hand = []   # objects a displacement moved
         self.fingers, self._fingers_set = np.zeros(3), np.zeros(3)
         self.k = 0                                                  # control steps so far
         self.frame_every = frame_every
-        self.obstacles = scene.object_names + tuple(w.name for w in scene.walls) + ("table",)
-        self.monitor = ClearanceMonitor({**{o.name: o.size for o in scene.objects},
-                                         **{w.name: w.size for w in scene.walls}, "table": scene.table.size})
-        self.static_poses = {w.name: _box_pose(w.centre) for w in scene.walls}
-        self.static_poses["table"] = _box_pose(scene.table.centre)
-        self.gripper_links = [world.links[name] for name in GRIPPER_LINKS]
+        self.monitor = ClearanceMonitor(static_parts(scene), {o.name: o.size for o in scene.objects},
+                                        base=scene.robot.pose())
+        self._link_ids = [world.links[name] for name in self.monitor.links]
+        self._hand = self.monitor.links.index("jaco_link_6")
         camera = overview_camera(scene)
-        self.recorder = Recorder(self.obstacles, tuple(world.bodies),
+        self.recorder = Recorder(self.monitor.bodies, self.monitor.groups, tuple(world.bodies),
                                  lambda: render(world.client, camera, *frame_size))
         self._goal_key, self._goal = None, None
+        self._object_index = {name: i for i, name in enumerate(world.bodies)}
         world.set_arm(self.q)
         world.set_fingers(self.fingers)
-        self.poses = self.object_poses()
+        self._read_objects()
 
     # ------------------------------------------------------------ reading the simulator
+    def _read_objects(self) -> None:
+        """Object poses from PyBullet: ``self.states`` (k, 7) position + quaternion, ``self.poses`` (4x4)."""
+        client = self.world.client
+        self.states = np.array([sum(p.getBasePositionAndOrientation(b, physicsClientId=client), ())
+                                for b in self.world.bodies.values()], dtype=float)
+        self.poses = dict(zip(self.world.bodies, pose_matrices(self.states[:, :3], self.states[:, 3:])))
+
     def object_poses(self) -> dict:
         """World pose (4x4) of every object, read from PyBullet."""
         return {name: self.world.object_pose(name) for name in self.world.bodies}
 
     def arrangement(self) -> dict:
         """Object -> location observed in the simulator (``inter`` when held, None when nowhere)."""
+        from labkit.planning import INTER
+
         return {name: INTER if name == self.held else self.scene.locate(T[:3, 3])
                 for name, T in self.object_poses().items()}
 
-    def _gripper_poses(self) -> dict:
-        states = p.getLinkStates(self.world.robot, self.gripper_links, computeForwardKinematics=True,
+    def link_poses(self) -> np.ndarray:
+        """World poses (k, 4, 4) of the monitor's links, read from PyBullet."""
+        states = p.getLinkStates(self.world.robot, self._link_ids, computeForwardKinematics=True,
                                  physicsClientId=self.world.client)
-        return {name: pose_matrix(s[4], s[5]) for name, s in zip(GRIPPER_LINKS, states)}
+        return pose_matrices([s[4] for s in states], [s[5] for s in states])
 
     # ------------------------------------------------------------ one control period
-    def tick(self, qd, index: int, manipulated, support=False) -> None:
+    def tick(self, qd, index: int, support=False) -> None:
         """Integrate ``qd`` for one period, step the physics, measure clearances, log."""
         world, d = self.world, self.displace
         if d is not None and self.k == d.step:
-            if d.name == self.held:
-                raise SimulationError(f"--displace {d.name}: it is in the gripper at control step {self.k}; "
-                                      f"pick a step when it stands on the table")
-            world.move_object(d.name, d.dx, d.dy)
+            self._displace(d)
         world.set_arm(self.q, qd)
         if np.any(self.fingers != self._fingers_set):
             world.set_fingers(self.fingers)
@@ -116,77 +142,181 @@ class Executor:
             world.step()
         self.q = self.q + CONTROL_PERIOD * qd
         world.set_arm(self.q, qd)
-        self.poses = self.object_poses()
-        poses = {**self.poses, **self.static_poses}
-        links = self._gripper_poses()
-        dist = self.monitor.distances(links, poses, [n for n in self.obstacles if n not in manipulated],
-                                      held=self.held)
-        if support and self.held is not None:  # the held box rests on the table: not a contact
-            dist["table"] = self.monitor.distances(links, poses, ["table"])["table"]
-        self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, links["jaco_link_6"][:3, 3], self.fingers,
-                          index, [dist.get(n, np.inf) for n in self.obstacles],
-                          [T[:3, 3] for T in self.poses.values()])
+        links = self.link_poses()
+        if self.held is not None:
+            self._carry(links[self._hand])
+        self._read_objects()
+        measure = self.monitor.measure(links, self.poses, held=self.held, grip=self.grip,
+                                       support=support and self.held is not None)
+        self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, links[self._hand][:3, 3], self.fingers,
+                          index, measure, self.states)
         if self.frame_every and self.k % self.frame_every == 0:
             self.recorder.frame()
         self.k += 1
 
+    def _displace(self, d) -> None:
+        """Apply displacement ``d``, or refuse it (:class:`DisplaceError`) when it is not physical."""
+        what = f"--displace {d.text()}"
+        if d.name == self.held:
+            raise DisplaceError(f"{what}: refused: {d.name} is in the gripper at control step {self.k}; "
+                                f"pick a step when it stands on the table")
+        T = self.poses[d.name].copy()
+        T[:2, 3] += (d.dx, d.dy)
+        size = np.asarray(self.scene.object(d.name).size, float)
+        corners = np.abs(T[:2, :2]) @ (size[:2] / 2)
+        table = self.scene.table
+        (tx, ty, _), (hx, hy, _) = table.centre, table.extents
+        x, y = T[0, 3], T[1, 3]
+        if x - corners[0] < tx - hx or x + corners[0] > tx + hx or y - corners[1] < ty - hy or y + corners[1] > ty + hy:
+            raise DisplaceError(f"{what}: refused: {d.name} would stand at ({x:.3f}, {y:.3f}) m, off the table "
+                                f"(x {tx - hx:.2f} to {tx + hx:.2f} m, y {ty - hy:.2f} to {ty + hy:.2f} m)")
+        inside = self.monitor.overlaps(d.name, T, self.link_poses(), self.poses, ignore=("table",))
+        if inside:
+            body, depth = inside[0]
+            raise DisplaceError(f"{what}: refused at control step {self.k}: {d.name} would end "
+                                f"{depth * 1000:.0f} mm inside {body}")
+        self.world.move_object(d.name, d.dx, d.dy)
+        self.moved_by_hand.append(d.name)
+        self._read_objects()
+
     # ------------------------------------------------------------ phases
-    def goal(self, phase, step, target):
+    def goal(self, phase, step, target, aligned: bool = True):
         """The controller goal of a reach phase, rebuilt only when an object has moved."""
         poses = self.poses
-        key = (phase, step.ee, self.held, tuple(round(poses[n][i, 3] / GOAL_RESOLUTION)
-                                                for n in self.world.bodies if n != self.held for i in range(3)))
+        where = np.rint(self.states[:, :3] / GOAL_RESOLUTION)
+        if self.held is not None:
+            where[self._object_index[self.held]] = 0.0
+        key = (phase, step.ee, self.held, aligned, where.tobytes())
         if key != self._goal_key:
             positions = {n: T[:3, 3] for n, T in poses.items() if n != self.held}
+            axis = None
+            if phase.height == "grasp":
+                hand_x = self.arm.ee_pose(self.q)[:3, 0]
+                axis = grip_axis(poses[target], self.scene.object(target).size, hand_x)
             self._goal = reach_goal(self.scene, phase, step.ee, positions, target=target, held=self.held,
-                                    offset=self.offset, params=self.params)
+                                    offset=self.offset, axis=axis, aligned=aligned, params=self.params)
             self._goal_key = key
         return self._goal
 
-    def reach(self, phase, step, target, manipulated, support, where: str) -> None:
-        """Drive the end effector to the phase's goal, or fail after ``params.timeout``."""
+    def _left(self, result, goal, tol: float) -> tuple:
+        """How far the end effector is from done: (total, outside the region, height, tilt, yaw), m and rad."""
         params = self.params
+        outside = float(np.maximum(0.0, -1e-4 - result.clearance[:4]).sum())
+        height = max(0.0, abs(result.task_error) - tol)
+        tilt = max(0.0, result.down_error - params.angle_tol)
+        yaw = 0.0
+        if goal.grip_axis is not None:
+            pose, jac = self.arm.kinematics(self.q)
+            yaw = max(0.0, abs(asin(max(-1.0, min(1.0, yaw_row(pose, jac, goal.grip_axis)[2])))) - params.yaw_tol)
+        return outside + height + ANGLE_SCALE * (tilt + yaw), outside, height, tilt, yaw
+
+    def reach(self, phase, step, target, support, where: str) -> None:
+        """Drive the end effector to the phase's goal; fail on a blocked region, a stall or the timeout."""
+        params = self.params
+        aligned = phase.height != "grasp"   # a grasp turns the hand first, at the travel height
+        tol = params.place_tol if phase.height == "place" else params.tol
+        best, since, last_goal, result = np.inf, 0, None, None
         for _ in range(int(round(params.timeout / CONTROL_PERIOD))):
-            result = self.controller.step(self.q, self.goal(phase, step, target))
+            try:
+                goal = self.goal(phase, step, target, aligned)
+            except RegionBlocked as exc:
+                raise RegionBlocked(f"{where}: {phase.describe(step.ee)} refused at once: {exc}", exc.blockers) from None
+            if goal is not last_goal:
+                best, since, last_goal = np.inf, self.k, goal
+            result = self.controller.step(self.q, goal)
             if result.status == "solver-failed":
                 raise SimulationError(f"{where}: the QP solver failed ({result.detail})")
-            inside = bool(np.all(result.clearance[:4] >= -1e-4))
-            if inside and abs(result.task_error) <= params.tol and result.down_error <= params.angle_tol:
-                return
-            self.tick(result.qdot, step.index, manipulated, support)
+            left = self._left(result, goal, tol)
+            if left[0] <= 0.0 or (not aligned and left[4] <= 0.0 and left[3] <= 0.0):
+                if aligned:
+                    return
+                aligned = True
+                continue
+            if left[0] < best - params.stall_progress:
+                best, since = left[0], self.k
+            elif (self.k - since) * CONTROL_PERIOD >= params.stall_time:
+                raise SimulationError(self._stall_message(where, phase, step, result, left))
+            self.tick(result.qdot, step.index, support)
         p_ee = self.arm.ee_pose(self.q)[:3, 3]
         raise SimulationError(
             f"{where}: {phase.describe(step.ee)} not reached within {params.timeout:g} s "
             f"(end effector at {np.round(p_ee, 3).tolist()}, height error {result.task_error:+.3f} m, "
             f"region faces {np.round(result.clearance[:4], 3).tolist()} m, last QP status {result.status})")
 
-    def grip(self, close: bool, index: int, target: str, manipulated, support) -> None:
-        """Close the fingers on ``target`` (then weld it to the hand), or release it and open."""
-        if close:
-            goal_angles = _closing_angles(self.arm.ee_pose(self.q), self.object_poses()[target],
-                                          self.scene.object(target).size)
-        else:
-            p.removeConstraint(self.constraint, physicsClientId=self.world.client)
-            self.constraint, self.held = None, None
-            goal_angles = np.zeros(3)
+    def _stall_message(self, where, phase, step, result, left) -> str:
+        """Why a reach phase stopped moving: where the hand is, what is left, what holds it back."""
+        _, outside, height, tilt, yaw = left
+        p_ee = self.arm.ee_pose(self.q)[:3, 3]
+        short = []
+        if outside > 0:
+            short.append(f"{outside:.3f} m outside the region")
+        if height > 0:
+            short.append(f"height error {result.task_error:+.3f} m")
+        if tilt > 0 or yaw > 0:
+            short.append(f"tilted {np.degrees(result.down_error):.0f} deg, turned {np.degrees(yaw):.0f} deg too little")
+        names = [n for n, a in zip(result.names[4:], result.active[4:]) if a]
+        held_by = list(dict.fromkeys(n.split(":")[0] for n in names))
+        arm = self.arm
+        near = [f"joint {i + 1}" for i in range(arm.n) if np.isfinite(arm.q_min[i])
+                and min(self.q[i] - arm.q_min[i], arm.q_max[i] - self.q[i]) < 0.02]
+        blockers = held_by + [f"{j} at its limit" for j in near]
+        why = f"held back by {', '.join(blockers)}" if blockers else "no constraint is active (a local minimum)"
+        if result.status != "optimal":
+            why += f"; the QP is {result.status} (the region cannot be reached with every other row kept)"
+        return (f"{where}: {phase.describe(step.ee)} stalled: no progress for {self.params.stall_time:g} s "
+                f"(end effector at {np.round(p_ee, 3).tolist()} m, {', '.join(short) or 'almost there'}); {why}")
+
+    def close(self, record, target, support, where: str) -> None:
+        """Close each finger until it touches ``target`` (geometry), check the grip in PyBullet, weld."""
+        T_hand = self.arm.ee_pose(self.q)
+        angles = contact_angles(T_hand, self.poses[target], self.scene.object(target).size, self.fingers)
+        goal = np.where(np.isnan(angles), FINGER_Q_MAX, angles)
+        self._move_fingers(goal, record.index, support)
+        contacts = finger_contacts(self.world, target, self.params.grip_tolerance)
+        record.grasp = {"object": target, "finger_angles_rad": [round(float(a), 6) for a in self.fingers],
+                        "finger_contacts": int(sum(c is not None for c in contacts)),
+                        "contact_distances_m": [None if c is None else round(float(c), 6) for c in contacts]}
+        if not holds(contacts):
+            touching = [FINGERS[k] for k, c in enumerate(contacts) if c is not None]
+            raise SimulationError(f"{where}: the fingers closed without holding {target} "
+                                  f"(touching: {', '.join(touching) or 'none'}); it is not between them")
+        self._attach(target)
+
+    def open(self, record, target, support) -> None:
+        """Release ``target`` where it is (at rest, ``release_gap`` above the table) and open the fingers."""
+        world = self.world
+        p.changeDynamics(world.bodies[target], -1, mass=self.scene.object(target).mass, physicsClientId=world.client)
+        p.resetBaseVelocity(world.bodies[target], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=world.client)
+        self.held = None
+        record.place = {"object": target, "release_position_m": [round(float(v), 6) for v in self.poses[target][:3, 3]]}
+        self._move_fingers(np.zeros(3), record.index, support)
+
+    def _deepest(self, index: int) -> float:
+        """The deepest penetration (m) logged during plan step ``index``."""
+        rows = self.recorder.rows
+        return float(max((pen for pen, k in zip(rows["penetration"], rows["step"]) if k == index), default=0.0))
+
+    def _move_fingers(self, goal, index: int, support) -> None:
         step = self.params.finger_speed * CONTROL_PERIOD
-        while np.any(np.abs(self.fingers - goal_angles) > 1e-9):
-            self.fingers = self.fingers + np.clip(goal_angles - self.fingers, -step, step)
-            self.tick(np.zeros(6), index, manipulated, support)
-        if close:
-            self._attach(target)
+        while np.any(np.abs(self.fingers - goal) > 1e-9):
+            self.fingers = self.fingers + np.clip(goal - self.fingers, -step, step)
+            self.tick(np.zeros(6), index, support)
 
     def _attach(self, name: str) -> None:
-        world = self.world
-        T_hand = world.link_pose("jaco_link_6")
-        T_obj = self.object_poses()[name]
-        rel = np.linalg.solve(T_hand, T_obj)
-        self.constraint = p.createConstraint(
-            world.robot, world.links["jaco_link_6"], world.bodies[name], -1, p.JOINT_FIXED, (0, 0, 0),
-            rel[:3, 3].tolist(), (0, 0, 0), _quaternion(rel[:3, :3]), (0, 0, 0, 1), physicsClientId=world.client)
-        p.changeConstraint(self.constraint, maxForce=500.0, physicsClientId=world.client)
+        """Make ``name`` part of the hand: massless (static to PyBullet) and moved with the hand
+        every control step at its pose in the hand now (:meth:`_carry`)."""
+        T_hand = self.world.link_pose("jaco_link_6")
+        T_obj = self.poses[name]
+        self.grasp_pose = np.linalg.solve(T_hand, T_obj)
+        p.changeDynamics(self.world.bodies[name], -1, mass=0.0, physicsClientId=self.world.client)
         self.held = name
         self.offset = float(T_hand[2, 3] - (T_obj[2, 3] - self.scene.object(name).size[2] / 2))
+
+    def _carry(self, T_hand) -> None:
+        """Put the held object at its grasp pose in the hand at ``T_hand`` (4x4)."""
+        T = T_hand @ self.grasp_pose
+        p.resetBasePositionAndOrientation(self.world.bodies[self.held], T[:3, 3].tolist(), quaternion(T[:3, :3]),
+                                          physicsClientId=self.world.client)
 
     def _collide(self, name: str, enable: bool) -> None:
         """Let (or stop) the robot's links collide with object ``name`` in PyBullet."""
@@ -196,21 +326,30 @@ class Executor:
                                      physicsClientId=world.client)
 
     # ------------------------------------------------------------ a plan
-    def run_step(self, step) -> None:
-        """Execute one plan step (a :class:`labkit.planning.Step` after v0)."""
+    def run_step(self, step, record) -> None:
+        """Execute one plan step (a :class:`labkit.planning.Step` after v0), filling ``record``."""
         target = step.target if step.action in (GRASP, PLACE) else None
-        manipulated = {n for n in (target, self.held) if n}
         support = step.action in (GRASP, PLACE)
-        where = f"step {step.index} ({step.action}{' ' + target if target else ''} {step.source} -> {step.ee})"
+        where = f"step {step.index} ({step.action}{' ' + step.target if step.target else ''} {step.source} -> {step.ee})"
         if step.action == GRASP:
             self._collide(target, False)
+            self.grip = target
         for phase in motion_phases(step.action, step.ee):
             if phase.kind == "reach":
-                self.reach(phase, step, target, manipulated, support, where)
+                self.reach(phase, step, target, support, where)
+            elif phase.kind == "close":
+                self.close(record, target, support, where)
             else:
-                self.grip(phase.kind == "close", step.index, target, manipulated, support)
+                self.open(record, target, support)
+        if step.action == GRASP:  # the deepest any link went into any body, closing and lifting
+            record.grasp["max_penetration_m"] = self._deepest(step.index)
         if step.action == PLACE:
             self._collide(target, True)
+            self.grip = None
+            settled = self.poses[target][:3, 3]
+            released = np.array(record.place["release_position_m"])
+            record.place["settled_position_m"] = [round(float(v), 6) for v in settled]
+            record.place["settle_error_m"] = float(np.linalg.norm(settled - released))
 
     def execute(self, plan, on_step=None, raise_on_failure: bool = False) -> Execution:
         """Run every step of ``plan`` after v0; stop at the first failed step.
@@ -218,14 +357,15 @@ class Executor:
         ``on_step`` is called with each finished :class:`~labkit.sim.record.StepRecord`;
         ``raise_on_failure`` re-raises a failed step's
         :class:`~labkit.errors.SimulationError` instead of returning the log with
-        ``error`` set.
+        ``error`` set. A refused displacement (:class:`~labkit.execution.DisplaceError`)
+        is always raised.
         """
         records, error = [], None
         for step in plan.steps[1:]:
             record = StepRecord(step.index, step.action, step.ee, step.held, self.k * CONTROL_PERIOD)
             records.append(record)
             try:
-                self.run_step(step)
+                self.run_step(step, record)
                 record.status = "done"
             except SimulationError as exc:
                 if raise_on_failure:
@@ -239,7 +379,7 @@ class Executor:
                 break
         if self.frame_every:  # the final state closes the film
             self.recorder.frame()
-        return self.recorder.execution(records, error)
+        return self.recorder.execution(records, error, self.monitor.minima())
 
 
 def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 0, frame_size=(320, 240),
@@ -247,30 +387,3 @@ def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 
     """Run ``plan`` in ``world`` with a fresh :class:`Executor`; its log (see :meth:`Executor.execute`)."""
     executor = Executor(world, params, q0, frame_every, frame_size, displace)
     return executor.execute(plan, on_step, raise_on_failure)
-
-
-def _box_pose(centre) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, 3] = centre
-    return T
-
-
-def _quaternion(R) -> tuple:
-    """PyBullet (x, y, z, w) quaternion of a rotation matrix."""
-    from scipy.spatial.transform import Rotation
-
-    return tuple(Rotation.from_matrix(R).as_quat())
-
-
-def _closing_angles(T_hand, T_obj, size) -> np.ndarray:
-    """Per finger, the angle at which its pad meets the object's side (box support along the finger)."""
-    half = np.asarray(size, float) / 2
-    out = np.zeros(3)
-    for k in range(3):
-        radial = (T_hand @ finger_frame(k))[:3, 0]               # the finger's outward direction
-        u = T_obj[:3, :3].T @ radial                              # in the object's frame
-        u[2] = 0.0
-        u /= max(np.linalg.norm(u), 1e-12)
-        reach = min(half[i] / abs(u[i]) for i in range(2) if abs(u[i]) > 1e-9)
-        out[k] = closing_angle(reach)
-    return out

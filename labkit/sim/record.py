@@ -14,7 +14,9 @@ import numpy as np
 
 @dataclass
 class StepRecord:
-    """What happened in one plan step: timing, status, the arrangement observed at its end."""
+    """What happened in one plan step: timing, status, the arrangement observed at its end;
+    for a GRASP the ``grasp`` (finger angles at closure, contacts, deepest penetration),
+    for a PLACE the ``place`` (release and settled positions)."""
 
     index: int
     action: str
@@ -24,23 +26,37 @@ class StepRecord:
     duration: float = 0.0
     status: str = "pending"
     observed: dict = field(default_factory=dict)
+    grasp: dict | None = None
+    place: dict | None = None
 
     def to_json(self) -> dict:
         """Plain data for run.json."""
-        return {"index": self.index, "action": self.action, "ee": self.ee, "held": self.held,
-                "start": round(self.start, 4), "duration": round(self.duration, 4),
-                "status": self.status, "observed_arrangement": dict(self.observed)}
+        out = {"index": self.index, "action": self.action, "ee": self.ee, "held": self.held,
+               "start": round(self.start, 4), "duration": round(self.duration, 4),
+               "status": self.status, "observed_arrangement": dict(self.observed)}
+        if self.grasp is not None:
+            out["grasp"] = self.grasp
+        if self.place is not None:
+            out["place"] = self.place
+        return out
 
 
 @dataclass
 class Execution:
     """The log of a run, per control step: ``t`` (s, the end of the step), ``q`` at that
     time, ``qd`` (the joint velocity commanded during the step), ``ee`` (EE position, m),
-    ``step_of`` (plan step index), ``clearance`` (steps, obstacles; +inf where an obstacle
-    was being manipulated), ``objects`` (steps, objects, 3: positions read from PyBullet),
-    ``fingers`` (steps, 3: proximal finger angles, rad); the :class:`StepRecord` of each
-    plan step; rendered ``frames`` and the wall time spent rendering them
-    (``render_seconds``); ``error`` if a step failed."""
+    ``step_of`` (plan step index), ``fingers`` (steps, 3: proximal finger angles, rad);
+    ``objects`` (steps, objects, 3) and ``object_quats`` (steps, objects, 4: x, y, z, w)
+    the object poses read from PyBullet; from the clearance monitor
+    (:class:`~labkit.sim.clearance.ClearanceMonitor`): ``clearance`` (steps, bodies) the
+    smallest clearance of the robot (and the held object) to each body, ``link_clearance``
+    (steps, link groups) that of each link group to any body (both exact below the
+    monitor's ``CUTOFF``, lower bounds above it; +inf where nothing was measured),
+    ``penetration`` (steps,) the deepest any robot link went into any body and ``grip``
+    (steps,) the distance of the hand to the object it grips (+inf when none); the exact
+    run minima ``min_by_link`` and ``min_by_body`` (name -> m); the :class:`StepRecord`
+    of each plan step; rendered ``frames`` and their wall time (``render_seconds``);
+    ``error`` if a step failed."""
 
     steps: list
     t: np.ndarray
@@ -50,9 +66,16 @@ class Execution:
     step_of: np.ndarray
     clearance: np.ndarray
     clearance_names: tuple
+    link_clearance: np.ndarray
+    link_names: tuple
+    penetration: np.ndarray
+    grip: np.ndarray
     objects: np.ndarray
+    object_quats: np.ndarray
     object_names: tuple
     fingers: np.ndarray
+    min_by_link: dict
+    min_by_body: dict
     frames: list
     render_seconds: float = 0.0
     error: str | None = None
@@ -64,25 +87,37 @@ class Execution:
 
     @property
     def min_clearance(self) -> float:
-        """Smallest clearance of the whole run (m); +inf if nothing was measured."""
-        finite = self.clearance[np.isfinite(self.clearance)]
-        return float(finite.min()) if finite.size else float("inf")
+        """Smallest clearance of the whole run (m), grip pairs left out; +inf if nothing was measured."""
+        return float(min(self.min_by_link.values(), default=np.inf))
+
+    @property
+    def max_penetration(self) -> float:
+        """Deepest any robot link went into any body over the run (m), grip pairs included."""
+        return float(self.penetration.max()) if len(self.penetration) else 0.0
 
 
 class Recorder:
     """Rows of one run, appended every control step; frames rendered by ``render()``."""
 
-    KEYS = ("t", "q", "qd", "ee", "fingers", "step", "clearance", "objects")
+    KEYS = ("t", "q", "qd", "ee", "fingers", "step", "clearance", "link_clearance", "penetration", "grip",
+            "objects", "object_quats")
 
-    def __init__(self, clearance_names: tuple, object_names: tuple, render=None):
-        self.clearance_names, self.object_names = tuple(clearance_names), tuple(object_names)
+    def __init__(self, clearance_names: tuple, link_names: tuple, object_names: tuple, render=None):
+        self.clearance_names, self.link_names = tuple(clearance_names), tuple(link_names)
+        self.object_names = tuple(object_names)
         self.rows = {key: [] for key in self.KEYS}
         self._render, self.frames, self.render_seconds = render, [], 0.0
 
-    def add(self, t: float, q, qd, ee, fingers, step: int, clearance, objects) -> None:
-        """One control step's row (arrays are copied)."""
-        for key, value in zip(self.KEYS, (t, q, qd, ee, fingers, step, clearance, objects)):
-            self.rows[key].append(np.array(value, dtype=float) if key not in ("t", "step") else value)
+    def add(self, t: float, q, qd, ee, fingers, step: int, measure, poses) -> None:
+        """One control step's row: ``measure`` a :class:`~labkit.sim.clearance.Measure`,
+        ``poses`` (objects, 7) positions and quaternions (arrays are copied)."""
+        r = self.rows
+        poses = np.array(poses, dtype=float).reshape(-1, 7)
+        for key, value in (("t", t), ("q", q), ("qd", qd), ("ee", ee), ("fingers", fingers), ("step", step),
+                           ("clearance", measure.by_body), ("link_clearance", measure.by_group),
+                           ("penetration", measure.penetration), ("grip", measure.grip),
+                           ("objects", poses[:, :3]), ("object_quats", poses[:, 3:])):
+            r[key].append(np.array(value, dtype=float) if key not in ("t", "step", "penetration", "grip") else value)
 
     def frame(self) -> None:
         """Render one frame now (its wall time is kept apart in ``render_seconds``)."""
@@ -90,11 +125,20 @@ class Recorder:
         self.frames.append(self._render())
         self.render_seconds += time.perf_counter() - t0
 
-    def execution(self, steps: list, error: str | None) -> Execution:
-        """The finished log."""
-        r, n_obs, n_obj = self.rows, len(self.clearance_names), len(self.object_names)
-        return Execution(steps, np.array(r["t"], dtype=float), np.array(r["q"]).reshape(-1, 6),
-                         np.array(r["qd"]).reshape(-1, 6), np.array(r["ee"]).reshape(-1, 3),
-                         np.array(r["step"], dtype=int), np.array(r["clearance"]).reshape(-1, n_obs),
-                         self.clearance_names, np.array(r["objects"]).reshape(-1, n_obj, 3), self.object_names,
-                         np.array(r["fingers"]).reshape(-1, 3), self.frames, self.render_seconds, error)
+    def execution(self, steps: list, error: str | None, minima=None) -> Execution:
+        """The finished log; ``minima`` is the monitor's ``(by_group, by_body)``."""
+        r, k = self.rows, len(self.object_names)
+
+        def rows(key, *shape, dtype=float):
+            return np.array(r[key], dtype=dtype).reshape(-1, *shape)
+
+        by_group, by_body = minima if minima is not None else ((np.inf,) * len(self.link_names),
+                                                                (np.inf,) * len(self.clearance_names))
+        return Execution(steps, np.array(r["t"], dtype=float), rows("q", 6), rows("qd", 6), rows("ee", 3),
+                         np.array(r["step"], dtype=int), rows("clearance", len(self.clearance_names)),
+                         self.clearance_names, rows("link_clearance", len(self.link_names)), self.link_names,
+                         np.array(r["penetration"], dtype=float), np.array(r["grip"], dtype=float),
+                         rows("objects", k, 3), rows("object_quats", k, 4), self.object_names, rows("fingers", 3),
+                         dict(zip(self.link_names, map(float, by_group))),
+                         dict(zip(self.clearance_names, map(float, by_body))),
+                         self.frames, self.render_seconds, error)

@@ -88,8 +88,12 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
     exec_wall = time.perf_counter() - t_exec
     observed += [s.observed for s in ex.steps]
     limits = limit_report(jaco(), ex.q, ex.qd)
+    by_link = {n: _finite(v) for n, v in ex.min_by_link.items()}
+    by_body = {n: _finite(v) for n, v in ex.min_by_body.items()}
     verdict = judge(plan, scene, observed, completed=ex.error is None and len(ex.steps) == len(plan),
-                    min_clearance=_finite(ex.min_clearance), limits_ok=limits["limits_ok"], error=ex.error)
+                    min_clearance=_finite(ex.min_clearance), limits_ok=limits["limits_ok"], error=ex.error,
+                    max_penetration=ex.max_penetration, penetration_tol=params.grip_tolerance,
+                    moved_by_hand=executor.moved_by_hand, clearance_at=_closest(ex))
     report = {
         "task": plan.task.name,
         "formula": str(plan.task.formula),
@@ -105,8 +109,14 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
         "final_arrangement": verdict.final,
         "planned_final_arrangement": verdict.planned_final,
         "arrangement_matches": verdict.arrangement_matches,
+        "moved_by_plan": list(verdict.moved),
+        "moved_by_hand": list(verdict.moved_by_hand),
         "min_clearance_m": verdict.min_clearance,
-        "min_clearance_by_obstacle_m": {n: _finite(v) for n, v in zip(ex.clearance_names, _col_min(ex.clearance))},
+        "min_clearance_at": verdict.clearance_at,
+        "min_clearance_by_link_m": {n: v for n, v in by_link.items() if v is not None},
+        "min_clearance_by_obstacle_m": {n: v for n, v in by_body.items() if v is not None},
+        "max_penetration_m": ex.max_penetration,
+        "grip_tolerance_m": params.grip_tolerance,
         **limits,
         "steps": [s.to_json() for s in ex.steps],
         "plan": plan.narration()[1:],
@@ -156,5 +166,10 @@ def _finite(x) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-def _col_min(a: np.ndarray) -> np.ndarray:
-    return a.min(axis=0) if len(a) else np.full(a.shape[1], np.inf)
+def _closest(ex) -> str | None:
+    """Which link group came closest to which body (text), from the per-step log; None if nothing was measured."""
+    if not len(ex.t) or not np.isfinite(ex.min_clearance):
+        return None
+    group = min(ex.min_by_link, key=ex.min_by_link.get)
+    body = min(ex.min_by_body, key=ex.min_by_body.get)
+    return f"{group.replace('_', ' ')} to {body}"

@@ -1,8 +1,9 @@
 """The PyBullet world built from a :class:`~labkit.planning.Scene` (paper §4, Figure 5).
 
-Table, walls, a coloured patch per region of interest, the cuboid objects (dynamic
-boxes resting on the table), the JACO of :mod:`labkit.sim.urdf` on its base pose and,
-for the picture, a simple seated person. The world runs headless (``p.DIRECT``) with a
+Table, walls and the seated person (the parts of :func:`labkit.execution.bodies.static_parts`,
+fixed bodies with collision shapes), a coloured patch per region of interest, the cuboid
+objects (dynamic boxes resting on the table) and the JACO of :mod:`labkit.sim.urdf` on
+its base pose. The world runs headless (``p.DIRECT``) with a
 fixed time step, so a run is bit-for-bit repeatable.
 """
 from __future__ import annotations
@@ -13,7 +14,9 @@ import numpy as np
 import pybullet as p
 
 from labkit.errors import SimulationError
-from labkit.robot.jaco import Q_HOME, jaco
+from labkit.execution.bodies import PERSON, static_parts
+from labkit.robot.jaco import jaco
+from labkit.robot.reach import REACHED, reach_down
 from labkit.robot.shapes import FINGER_Q_MAX
 from labkit.sim.urdf import URDF_PATH
 
@@ -42,6 +45,31 @@ def pose_matrix(position, quaternion) -> np.ndarray:
         [0.0, 0.0, 0.0, 1.0]])
 
 
+def _rotation_coefficients() -> np.ndarray:
+    """``C`` (16, 9) with ``R.ravel() = I.ravel() + outer(q, q).ravel() @ C`` for a unit quaternion q."""
+    C = np.zeros((16, 9))
+    x, y, z, w = range(4)
+    terms = {0: [(-2, y, y), (-2, z, z)], 1: [(2, x, y), (-2, z, w)], 2: [(2, x, z), (2, y, w)],
+             3: [(2, x, y), (2, z, w)], 4: [(-2, x, x), (-2, z, z)], 5: [(2, y, z), (-2, x, w)],
+             6: [(2, x, z), (-2, y, w)], 7: [(2, y, z), (2, x, w)], 8: [(-2, x, x), (-2, y, y)]}
+    for entry, products in terms.items():
+        for c, i, j in products:
+            C[4 * i + j, entry] += c
+    return C
+
+
+_QUAT_TO_R = _rotation_coefficients()
+
+
+def pose_matrices(positions, quaternions) -> np.ndarray:
+    """:func:`pose_matrix` of k positions (k, 3) and quaternions (k, 4) at once: (k, 4, 4)."""
+    t, q = np.asarray(positions, float).reshape(-1, 3), np.asarray(quaternions, float).reshape(-1, 4)
+    T = np.zeros((len(t), 4, 4))
+    T[:, :3, :3] = ((q[:, :, None] * q[:, None, :]).reshape(-1, 16) @ _QUAT_TO_R + np.eye(3).ravel()).reshape(-1, 3, 3)
+    T[:, :3, 3], T[:, 3, 3] = t, 1.0
+    return T
+
+
 @dataclass(frozen=True)
 class World:
     """Handles of a built world: the PyBullet client, body ids and the robot's joint and link indices."""
@@ -54,6 +82,7 @@ class World:
     links: dict
     bodies: dict      # object name -> body id
     statics: dict     # "table", wall names -> body id
+    person: tuple = ()  # body ids of the person's parts
 
     # ---------------------------------------------------------------- robot
     def set_arm(self, q, qd=None) -> None:
@@ -112,37 +141,30 @@ def _box(client, centre, size, rgba, mass=0.0, collide=True, yaw=0.0):
     return p.createMultiBody(mass, col, vis, centre, _quat_yaw(yaw), physicsClientId=client)
 
 
-def _person(client, position, yaw):
-    """A seated person and a chair, visual only: boxes, a cylinder and a sphere."""
-    R = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0, 0, 1]])
-    seat = np.asarray(position, float)
-
-    def at(local):  # local x = the direction the person faces
-        return (seat + R @ np.asarray(local, float)).tolist()
-
-    wood, cloth, skin, jeans = (0.45, 0.3, 0.18, 1), (0.25, 0.45, 0.7, 1), (0.93, 0.76, 0.62, 1), (0.2, 0.25, 0.4, 1)
-    parts = [
-        (p.GEOM_BOX, dict(halfExtents=[0.22, 0.22, 0.02]), (0, 0, -0.02), wood),      # seat
-        (p.GEOM_BOX, dict(halfExtents=[0.02, 0.22, 0.25]), (-0.22, 0, 0.25), wood),   # chair back
-        (p.GEOM_BOX, dict(halfExtents=[0.02, 0.02, 0.22]), (0.19, 0.19, -0.25), wood),
-        (p.GEOM_BOX, dict(halfExtents=[0.02, 0.02, 0.22]), (0.19, -0.19, -0.25), wood),
-        (p.GEOM_BOX, dict(halfExtents=[0.02, 0.02, 0.22]), (-0.19, 0.19, -0.25), wood),
-        (p.GEOM_BOX, dict(halfExtents=[0.02, 0.02, 0.22]), (-0.19, -0.19, -0.25), wood),
-        (p.GEOM_BOX, dict(halfExtents=[0.11, 0.17, 0.27]), (-0.08, 0, 0.29), cloth),   # torso
-        (p.GEOM_SPHERE, dict(radius=0.10), (-0.06, 0, 0.68), skin),                   # head
-        (p.GEOM_BOX, dict(halfExtents=[0.22, 0.075, 0.065]), (0.12, 0.09, 0.07), jeans),   # thighs
-        (p.GEOM_BOX, dict(halfExtents=[0.22, 0.075, 0.065]), (0.12, -0.09, 0.07), jeans),
-        (p.GEOM_BOX, dict(halfExtents=[0.06, 0.06, 0.22]), (0.32, 0.09, -0.2), jeans),     # shins
-        (p.GEOM_BOX, dict(halfExtents=[0.06, 0.06, 0.22]), (0.32, -0.09, -0.2), jeans),
-        (p.GEOM_BOX, dict(halfExtents=[0.18, 0.045, 0.045]), (0.1, 0.22, 0.3), cloth),     # arms
-        (p.GEOM_BOX, dict(halfExtents=[0.18, 0.045, 0.045]), (0.1, -0.22, 0.3), cloth),
-    ]
-    for kind, kw, local, rgba in parts:
-        vis = p.createVisualShape(kind, rgbaColor=rgba, physicsClientId=client, **kw)
-        p.createMultiBody(0.0, -1, vis, at(local), _quat_yaw(yaw), physicsClientId=client)
+def _part(client, part) -> int:
+    """A fixed PyBullet body (visual and collision shape) for a :class:`~labkit.execution.bodies.Part`."""
+    if part.kind == "box":
+        shape = dict(shapeType=p.GEOM_BOX, halfExtents=[s / 2 for s in part.size])
+    else:
+        shape = dict(shapeType=p.GEOM_SPHERE, radius=part.size[0])
+    vis = p.createVisualShape(rgbaColor=part.rgba, physicsClientId=client, **shape)
+    col = p.createCollisionShape(physicsClientId=client, **shape)
+    quat = quaternion(part.pose[:3, :3])
+    return p.createMultiBody(0.0, col, vis, part.pose[:3, 3].tolist(), quat, physicsClientId=client)
 
 
-def build_world(scene, arrangement: dict | None = None, q=None, person: bool = True) -> World:
+def quaternion(R) -> tuple:
+    """PyBullet (x, y, z, w) unit quaternion of a rotation matrix (the inverse of :func:`pose_matrix`).
+
+    >>> np.round(quaternion(pose_matrix((0, 0, 0), (0.0, 0.0, 0.6, 0.8))[:3, :3]), 6).tolist()
+    [0.0, 0.0, 0.6, 0.8]
+    """
+    from scipy.spatial.transform import Rotation
+
+    return tuple(float(v) for v in Rotation.from_matrix(np.asarray(R, dtype=float)).as_quat())
+
+
+def build_world(scene, arrangement: dict | None = None, q=None) -> World:
     """Build the scene in a fresh headless PyBullet client.
 
     Parameters
@@ -166,11 +188,14 @@ def build_world(scene, arrangement: dict | None = None, q=None, person: bool = T
     # 10 solver iterations (default 50) hold resting boxes and the grasp constraint (the
     # tests check the carried object keeps its offset in the hand to 1 mm), ~30% faster
     p.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=10, physicsClientId=client)
-    table = scene.table
-    statics = {"table": _box(client, table.centre, table.size, table.rgba)}
-    for wall in scene.walls:
-        statics[wall.name] = _box(client, wall.centre, wall.size, wall.rgba)
-    top = table.top
+    statics, person_ids = {}, []
+    for part in static_parts(scene):
+        body = _part(client, part)
+        if part.body == PERSON:
+            person_ids.append(body)
+        else:
+            statics[part.body] = body
+    top = scene.table.top
     for loc in scene.locations:  # the coloured patches of Figure 5 (visual only)
         rgba = list(loc.rgba[:3]) + [1.0]
         _box(client, (loc.centre[0], loc.centre[1], top + 0.001), (loc.size[0], loc.size[1], 0.002),
@@ -183,8 +208,6 @@ def build_world(scene, arrangement: dict | None = None, q=None, person: bool = T
         body = _box(client, centre, obj.size, obj.rgba, mass=obj.mass)
         p.changeDynamics(body, -1, lateralFriction=0.9, spinningFriction=0.001, physicsClientId=client)
         bodies[obj.name] = body
-    if person and scene.person is not None:
-        _person(client, scene.person, scene.person_yaw)
     T = scene.robot.pose()
     quat = p.getQuaternionFromEuler((0.0, 0.0, scene.robot.yaw))
     if not URDF_PATH.exists():
@@ -197,34 +220,19 @@ def build_world(scene, arrangement: dict | None = None, q=None, person: bool = T
     finger_joints = tuple(links[f"jaco_finger_{k}"] for k in range(1, 4))
     for j in range(p.getNumJoints(robot, physicsClientId=client)):  # no motor fights the resets
         p.changeDynamics(robot, j, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
-    world = World(client, scene, robot, arm_joints, finger_joints, links, bodies, statics)
+    world = World(client, scene, robot, arm_joints, finger_joints, links, bodies, statics, tuple(person_ids))
     world.set_arm(home_configuration(scene) if q is None else q)
     world.set_fingers(0.0)
     return world
 
 
 def home_configuration(scene) -> np.ndarray:
-    """A start configuration: the end effector at the scene's ``inter`` point, pointing down.
-
-    Found by damped least squares on [position; approach axis] from Kinova's home pose
-    (steps clipped to 0.2 rad),
-    so it is the same every run.
-    """
+    """A start configuration: the end effector at the scene's ``inter`` point, pointing down
+    (:func:`labkit.robot.reach.reach_down`, from Kinova's home pose first), so it is the
+    same every run."""
     arm = jaco(base=scene.robot.pose())
-    target = np.asarray(scene.inter, float)
-    q = Q_HOME.copy()
-    for _ in range(200):
-        T = arm.ee_pose(q)
-        z = T[:3, 2]
-        err = np.r_[T[:3, 3] - target, z - (0.0, 0.0, -1.0)]
-        if np.linalg.norm(err) < 1e-12:
-            break
-        J = arm.jacobian(q)
-        Jz = np.array([np.cross(J[3:, i], z) for i in range(6)]).T  # d z / dq_i = w_i x z
-        A = np.vstack([J[:3], Jz])
-        dq = A.T @ np.linalg.solve(A @ A.T + 1e-4 * np.eye(6), err)
-        q = q - dq * min(1.0, 0.2 / max(np.linalg.norm(dq), 1e-300))  # at most 0.2 rad a step
-    if np.linalg.norm(err) > 1e-6 or np.any(q < arm.q_min) or np.any(q > arm.q_max):
+    q, residual = reach_down(arm, scene.inter)
+    if residual > REACHED:
         raise SimulationError(f"scene {scene.name!r}: no start configuration with the gripper "
-                              f"down at inter {tuple(target)} (residual {np.linalg.norm(err):.3g})")
+                              f"down at inter {tuple(float(v) for v in scene.inter)} (residual {residual:.3g} m)")
     return q

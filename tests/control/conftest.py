@@ -27,7 +27,7 @@ class PaperScene:
         self.scene = load_scene()
         self.arm = jaco(base=self.scene.robot.pose())
         self.top = self.scene.table.top
-        self.keep_out = keep_out_planes(self.scene, Params(d_safe=0.0, table_margin=0.0, wall_margin=0.0))
+        self.keep_out = keep_out_planes(self.scene, Params(d_safe=0.0, table_margin=0.0, wall_margin=0.0, person_margin=0.0))
         self.q_ready = Q_READY.copy()
 
     def cylinders(self, skip=()):

@@ -8,7 +8,7 @@ import pytest
 from PIL import Image
 
 from labkit.errors import LabkitError, SceneError, SimulationError
-from labkit.execution import Params, PlanStepError, motion_phases, parse_displace
+from labkit.execution import DisplaceError, Params, PlanStepError, motion_phases, parse_displace
 from labkit.planning import load_scene, plan_task
 from labkit.robot.jaco import jaco
 from labkit.sim import Executor, execute, execute_plan, run_task
@@ -148,11 +148,10 @@ def test_cli_run_writes_report_gif_and_plots(tmp_path):
     assert gif.n_frames > 5 and gif.info["duration"] == 100 and gif.size == (320, 240)
 
 
-def test_displacing_the_held_object_fails_the_run_with_a_clear_message():
+def test_displacing_the_held_object_is_refused_with_a_clear_message():
     # control step 1300 (13 s) falls in "HOLD meat from prep to inter"
-    report = run_task(None, "E meat@heat", displace="meat:0.02,0@1300", progress=False).report
-    assert not report["success"] and not report["completed"]
-    assert "it is in the gripper at control step 1300" in report["error"]
+    with pytest.raises(DisplaceError, match="refused: meat is in the gripper at control step 1300"):
+        run_task(None, "E meat@heat", displace="meat:0.02,0@1300", progress=False)
 
 
 def test_goal_cylinders_come_from_the_simulator_not_the_plan(scene):

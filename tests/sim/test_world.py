@@ -1,12 +1,14 @@
 """The PyBullet scene, the cameras and the fcl clearance monitor."""
 import numpy as np
+import pybullet as p
 import pytest
 
+from labkit.execution.bodies import PERSON, Part, static_parts
 from labkit.planning import load_scene
 from labkit.robot.jaco import jaco
-from labkit.sim import camera
-from labkit.sim.clearance import GRIPPER_LINKS, ClearanceMonitor
 from labkit.robot.shapes import link_shapes
+from labkit.sim import camera
+from labkit.sim.clearance import BASE_LINK, CUTOFF, HELD, LINK_GROUPS, ClearanceMonitor, covering_spheres
 from labkit.sim.world import build_world, home_configuration
 
 
@@ -42,13 +44,27 @@ def test_home_configuration_puts_the_gripper_down_at_inter(scene, world):
     assert np.abs(world.link_pose("jaco_link_6") - T).max() < 1e-6
 
 
-def _gripper_lowest_point(world):
-    """Lowest z of every gripper shape, from box corners / cylinder end faces (no fcl)."""
+def _monitor(scene, parts=None, objects=None):
+    parts = static_parts(scene) if parts is None else parts
+    objects = {o.name: o.size for o in scene.objects} if objects is None else objects
+    return ClearanceMonitor(parts, objects, base=scene.robot.pose())
+
+
+def _link_poses(world, monitor):
+    return np.array([world.link_pose(link) for link in monitor.links])
+
+
+def _shape_pose(world, s):
+    return (world.scene.robot.pose() if s.link == BASE_LINK else world.link_pose(s.link)) @ s.pose
+
+
+def _lowest_point(world, links):
+    """Lowest z of the collision shapes on ``links``, from box corners / cylinder end faces (no fcl)."""
     low = np.inf
     for s in link_shapes():
-        if not s.collide or s.link not in GRIPPER_LINKS:
+        if not s.collide or s.link not in links:
             continue
-        T = world.link_pose(s.link) @ s.pose
+        T = _shape_pose(world, s)
         if s.kind == "box":
             corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
             pts = (T[:3, :3] @ (corners * np.asarray(s.size) / 2).T).T + T[:3, 3]
@@ -61,42 +77,69 @@ def _gripper_lowest_point(world):
     return low
 
 
-def test_clearance_to_the_table_equals_the_gripper_height_above_it(scene, world):
-    monitor = ClearanceMonitor({"table": scene.table.size})
-    poses = {link: world.link_pose(link) for link in GRIPPER_LINKS}
-    table = np.eye(4)
-    table[:3, 3] = scene.table.centre
-    d = monitor.distances(poses, {"table": table}, ["table"])["table"]
-    assert d == pytest.approx(_gripper_lowest_point(world) - scene.table.top, abs=1e-6)
+def test_every_link_group_is_as_far_from_the_table_as_its_lowest_point(scene, world):
+    table = [part for part in static_parts(scene) if part.body == "table"]
+    q_home = home_configuration(scene)
+    fingers = [g for g, _ in LINK_GROUPS].index("fingers")
+    for q in (q_home, q_home + [0.3, -0.2, 0.4, 0.5, -0.6, 0.7]):
+        world.set_arm(q)
+        monitor = _monitor(scene, parts=table, objects={})
+        m = monitor.measure(_link_poses(world, monitor), {})
+        for g, (group, links) in enumerate(LINK_GROUPS):
+            if group == "base":  # it stands on the table: left out
+                assert m.by_group[g] == np.inf
+                continue
+            assert m.by_group[g] == pytest.approx(_lowest_point(world, links) - scene.table.top, abs=1e-6), group
+        assert m.penetration == 0.0
     # lift the table into the fingers: the signed distance goes negative by the overlap
-    table[2, 3] += d + 0.01
-    assert monitor.distances(poses, {"table": table}, ["table"])["table"] == pytest.approx(-0.01, abs=1e-6)
+    raised = table[0].pose.copy()
+    raised[2, 3] += m.by_group[fingers] + 0.01
+    monitor = _monitor(scene, parts=[Part("table", "box", table[0].size, raised, table[0].rgba)], objects={})
+    m = monitor.measure(_link_poses(world, monitor), {})
+    assert m.by_group[fingers] == pytest.approx(-0.01, abs=1e-6)
+    assert m.penetration == pytest.approx(-np.min(m.by_group), abs=1e-12) and m.penetration >= 0.01 - 1e-6
+    world.set_arm(q_home)
 
 
-def test_held_box_counts_as_gripper(scene, world):
-    monitor = ClearanceMonitor({"table": scene.table.size, "meat": scene.object("meat").size})
-    poses = {link: world.link_pose(link) for link in GRIPPER_LINKS}
-    table = np.eye(4)
-    table[:3, 3] = scene.table.centre
-    held = world.link_pose("jaco_link_6").copy()
-    held[2, 3] = scene.table.top + 0.2  # a box hanging 0.2 m above the table
-    d = monitor.distances(poses, {"table": table, "meat": held}, ["table"], held="meat")["table"]
-    assert d == pytest.approx(0.2 - scene.object("meat").size[2] / 2, abs=1e-6)
+def test_held_box_is_part_of_the_robot_and_grip_pairs_count_as_contact(scene, world):
+    monitor = _monitor(scene)
+    links = _link_poses(world, monitor)
+    hand = links[monitor.links.index("jaco_link_6")]
+    poses = {name: world.object_pose(name) for name in world.bodies}
+    held = hand.copy()
+    held[:3, 3] -= hand[:3, 2] * 0.03      # the meat up in the hand, 1 cm into the palm
+    poses["meat"] = held
+    g_fingers, g_held = monitor.groups.index("fingers"), monitor.groups.index(HELD)
+    b_meat, b_table = monitor.bodies.index("meat"), monitor.bodies.index("table")
+    free = monitor.measure(links, poses)       # not gripped: a collision
+    assert free.by_body[b_meat] < 0 and free.penetration == pytest.approx(-free.by_body[b_meat])
+    assert free.by_group[g_held] == np.inf and free.grip == np.inf
+    gripped = monitor.measure(links, poses, held="meat", grip="meat")
+    assert gripped.grip == pytest.approx(free.by_body[b_meat], abs=1e-9)   # the same contact, now a grip
+    assert gripped.penetration == pytest.approx(-gripped.grip, abs=1e-9)
+    assert gripped.by_group[g_fingers] > 0 and gripped.by_body[b_meat] > 0
+    # the held box counts as robot: its clearance to the table is its height above it
+    half = np.abs(held[:3, :3]) @ (np.asarray(scene.object("meat").size) / 2)
+    above = held[2, 3] - half[2] - scene.table.top
+    table = _monitor(scene, parts=[part for part in static_parts(scene) if part.body == "table"],
+                     objects={"meat": scene.object("meat").size})
+    assert table.measure(links, {"meat": held}, held="meat", grip="meat").by_group[g_held] == pytest.approx(above)
+    supported = table.measure(links, {"meat": held}, held="meat", grip="meat", support=True)  # set on the table
+    assert supported.by_group[g_held] == np.inf
 
 
-def test_top_view_labels_every_region(scene, world):
-    cam = camera.top_camera(scene)
-    uv = cam.project([loc.centre for loc in scene.locations], 320, 240)
-    assert np.all((uv > 0) & (uv < [320, 240]))
-    # the back of the table (+y) is at the top of the image, the person's side at the bottom
-    front, back = cam.project([(0, -0.4, scene.table.top), (0, 0.4, scene.table.top)], 320, 240)
-    assert back[1] < front[1]
-    image = camera.snapshot(world, "top", 320, 240)
-    assert image.shape == (240, 320, 3) and image.dtype == np.uint8
-    # the heat patch is red where the projection says it is
-    u, v = cam.project([scene.location("heat").centre], 320, 240)[0].astype(int)
-    r, g, b = image[v, u].astype(int)
-    assert r > 150 and g < 90 and b < 90
+def test_covering_spheres_hold_their_shapes(scene):
+    rng = np.random.default_rng(3)
+    for s in [s for s in link_shapes() if s.collide] + [Part("x", "box", (0.06, 0.12, 0.04), None, None)]:
+        centres, radii = covering_spheres(s.kind, s.size)
+        for _ in range(300):
+            if s.kind == "box":
+                point = rng.uniform(-0.5, 0.5, 3) * np.asarray(s.size)
+            else:  # a cylinder (radius, length) along z
+                r = s.size[0] * np.sqrt(rng.uniform())
+                a = rng.uniform(0, 2 * np.pi)
+                point = np.array([r * np.cos(a), r * np.sin(a), rng.uniform(-0.5, 0.5) * s.size[1]])
+            assert np.min(np.linalg.norm(centres - point, axis=1) - radii) <= 1e-12
 
 
 def _exact_distance(T1, kind, size, T2, half2):
@@ -115,23 +158,71 @@ def _exact_distance(T1, kind, size, T2, half2):
 
 
 def test_clearance_matches_an_independent_convex_distance(scene, world):
+    """Per body, the smallest distance of any robot shape, against cvxpy: exact below CUTOFF and
+    in the run minima, a lower bound above CUTOFF, through a sequence of configurations."""
     rng = np.random.default_rng(11)
     q0 = home_configuration(scene)
-    monitor = ClearanceMonitor({o.name: o.size for o in scene.objects})
-    shapes = [s for s in link_shapes() if s.collide and s.link in GRIPPER_LINKS]
-    for _ in range(4):
+    objects = {o.name: o.size for o in scene.objects}
+    running = _monitor(scene, parts=[], objects=objects)
+    shapes = [s for s in link_shapes() if s.collide]
+    exact_min = {o: np.inf for o in objects}
+    for k in range(4):
         world.set_arm(q0 + rng.normal(0.0, 0.3, 6))
         world.set_fingers(rng.uniform(0.0, 1.2, 3))
-        links = {link: world.link_pose(link) for link in GRIPPER_LINKS}
+        links = _link_poses(world, running)
         poses = {name: world.object_pose(name) for name in world.bodies}
-        got = monitor.distances(links, poses, list(world.bodies))
-        for obj in scene.objects:
-            half = np.asarray(obj.size) / 2
-            exact = min(_exact_distance(links[s.link] @ s.pose, s.kind, s.size, poses[obj.name], half)
-                        for s in shapes)
-            assert got[obj.name] == pytest.approx(exact, abs=1e-4)
+        if k == 2:  # bring one object close, so that an exact value below CUTOFF is checked too
+            T = _shape_pose(world, shapes[-1])
+            poses["pen"] = poses["pen"].copy()
+            poses["pen"][:3, 3] = T[:3, 3] + [0.0, 0.0, 0.06 + scene.object("pen").size[2] / 2]
+        step = running.measure(links, poses)
+        fresh = _monitor(scene, parts=[], objects=objects).measure(links, poses)
+        for j, obj in enumerate(running.bodies):
+            exact = min(_exact_distance(_shape_pose(world, s), s.kind, s.size, poses[obj],
+                                        np.asarray(objects[obj]) / 2) for s in shapes)
+            exact_min[obj] = min(exact_min[obj], exact)
+            if exact < 1e-6:  # the shapes overlap (cvxpy's distance is not signed): a penetration
+                assert fresh.by_body[j] < 0 and step.by_body[j] == pytest.approx(fresh.by_body[j])
+                continue
+            assert fresh.by_body[j] == pytest.approx(exact, abs=1e-4)  # a first measure is exact
+            if step.by_body[j] < CUTOFF:
+                assert step.by_body[j] == pytest.approx(exact, abs=1e-4)
+            else:
+                assert CUTOFF <= step.by_body[j] <= exact + 1e-4
+    _, by_body = running.minima()
+    for j, obj in enumerate(running.bodies):
+        assert by_body[j] == pytest.approx(exact_min[obj], abs=1e-4) if exact_min[obj] > 1e-6 else by_body[j] < 0
+    assert min(exact_min.values()) < CUTOFF
     world.set_arm(q0)
     world.set_fingers(0.0)
+
+
+def test_the_person_is_a_body_with_collision_geometry(scene, world):
+    assert len(world.person) == len([part for part in static_parts(scene) if part.body == PERSON]) > 5
+    for body in world.person:
+        assert p.getCollisionShapeData(body, -1, physicsClientId=world.client)
+    monitor = _monitor(scene)
+    assert PERSON in monitor.bodies
+    # the person's forearms: 2 cm short of the table's front edge, the robot's side of the person
+    facing = np.array([np.cos(scene.person_yaw), np.sin(scene.person_yaw), 0.0])
+    nearest = max(float(facing @ (part.pose[:3, 3] - np.asarray(scene.person))) + part.size[0] / 2
+                  for part in static_parts(scene) if part.body == PERSON and part.pose[2, 3] > scene.table.top - 0.05)
+    assert nearest == pytest.approx(0.28)
+
+
+def test_top_view_labels_every_region(scene, world):
+    cam = camera.top_camera(scene)
+    uv = cam.project([loc.centre for loc in scene.locations], 320, 240)
+    assert np.all((uv > 0) & (uv < [320, 240]))
+    # the back of the table (+y) is at the top of the image, the person's side at the bottom
+    front, back = cam.project([(0, -0.4, scene.table.top), (0, 0.4, scene.table.top)], 320, 240)
+    assert back[1] < front[1]
+    image = camera.snapshot(world, "top", 320, 240)
+    assert image.shape == (240, 320, 3) and image.dtype == np.uint8
+    # the heat patch is red where the projection says it is
+    u, v = cam.project([scene.location("heat").centre], 320, 240)[0].astype(int)
+    r, g, b = image[v, u].astype(int)
+    assert r > 150 and g < 90 and b < 90
 
 
 def test_scene_snapshots_are_registered_figures():
