@@ -64,8 +64,15 @@ def _cmd_run(args) -> int:
         for reason in report["failure_reasons"]:
             print(f"failed: {reason}")
         clearance = report["min_clearance_m"]
-        print(f"min clearance: {'-' if clearance is None else f'{clearance:.4f} m'}; "
+        at = f" ({report['min_clearance_at']})" if report["min_clearance_at"] else ""
+        print(f"min clearance: {'-' if clearance is None else f'{clearance:.4f} m'}{at}; deepest penetration "
+              f"{report['max_penetration_m'] * 1000:.2f} mm (tolerance {report['grip_tolerance_m'] * 1000:g} mm); "
               f"sim {report['sim_seconds']:.1f} s in {report['wall_seconds']:.1f} s wall")
+        by_link = report["min_clearance_by_link_m"]
+        if by_link:
+            print("clearance by link (m): " + ", ".join(f"{name} {value:.3f}" for name, value in by_link.items()))
+        if report["moved_by_hand"]:
+            print(f"moved by hand: {', '.join(report['moved_by_hand'])} (judged by the task's trace)")
         for path in report.get("files", []):
             print(f"wrote {path}")
     return 0 if report["success"] else 1
@@ -95,14 +102,22 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+#: The demo's task: Task 2 as the English says it (``labkit.paper.PHI2_TIGHTENED``), and why.
+DEMO_TASK = "task2_tightened"
+DEMO_WHY = ("Task 2 as its English says (task2_tightened): eq. (8) as written lets the shortest plan serve "
+            "the meat before heating it (notebook 04), the tightened formula heats it first")
+
+
 def _cmd_demo(args) -> int:
-    """The README's main job: every course figure, then Task 2 executed with its GIF."""
+    """The README's main job: every course figure, then Task 2 (tightened) executed with its GIF."""
     out = Path(args.out)
     _cmd_render(argparse.Namespace(out=out / "figures", names=None, json=False))
-    code = _cmd_run(argparse.Namespace(scene=None, task="task2", out=out / "task2", gif=True,
+    print(f"demo: {DEMO_WHY}")
+    code = _cmd_run(argparse.Namespace(scene=None, task=DEMO_TASK, out=out / "task2", gif=True,
                                        displace=None, json=False))
     print(f"demo: course figures in {out / 'figures'}/, Task 2 animation {out / 'task2' / 'run.gif'}, "
-          f"plots {out / 'task2' / 'ee_path.png'} and {out / 'task2' / 'clearance.png'}")
+          f"plots {out / 'task2' / 'ee_path.png'} and {out / 'task2' / 'clearance.png'}, "
+          f"every control step in {out / 'task2' / 'trajectory.npz'}")
     return code
 
 
@@ -198,7 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quick", action="store_true", help="fewer repetitions")
     s.set_defaults(fn=_cmd_bench)
 
-    s = sub.add_parser("demo", help="the main job: render the figures and run Task 2 with its GIF")
+    s = sub.add_parser("demo", help="the main job: render the figures and run Task 2 (tightened) with its GIF")
     s.add_argument("--out", default="out")
     s.set_defaults(fn=_cmd_demo)
 

@@ -252,17 +252,24 @@ def reach_goal(scene: Scene, phase: Phase, ee: str, positions: dict, *, target: 
 
     ``target`` is the object the step acts on (grasped, carried or placed: no cylinder),
     ``held`` the object in the gripper now, ``offset`` the end effector's height above the
-    held object's bottom. A grasp's region is a small box around ``target`` where it is;
-    ``axis`` is the direction the fingers must close along (:func:`grip_axis`, the
-    controller's yaw term); until the hand has turned to it (``aligned`` False) the grasp
-    stays at the travel height.
+    held object's bottom; ``positions`` may hold ``held`` (it is no obstacle). A grasp's
+    region is a small box around ``target`` where it is; ``axis`` is the direction the
+    fingers must close along (:func:`grip_axis`, the controller's yaw term); until the
+    hand is over the object and turned to it (``aligned`` False) the grasp stays at the
+    travel height. The lift that ends a GRASP or a PLACE goes straight up, in the same
+    small box around ``target``: the fingers slide along the object's sides.
     """
     skip = {target} if target else set()
-    if phase.height != "grasp":
+    keep_out = keep_out_planes(scene, params)
+    cylinders = obstacle_cylinders(scene, positions, skip, held, offset, params)
+    over_target = phase.height == "grasp" or (phase.height == "travel" and target is not None and ee != INTER)
+    if not over_target:
         height = phase_height(scene, phase, target, offset, params)
         return location_goal(scene, ee, height, positions, held=held, offset=offset, skip=skip, params=params)
-    height = grasp_height(scene, target, params) if aligned else scene.table.top + params.travel
+    if phase.height == "grasp":
+        height = grasp_height(scene, target, params) if aligned else scene.table.top + params.travel
+    else:
+        height, axis = scene.table.top + params.travel, None
     x, y, _ = positions[target]
     region = Region((x, y, scene.table.top), (GRASP_BOX, GRASP_BOX, 0.05), f"{target}@{ee}")
-    return Goal(region, height, keep_out_planes(scene, params),
-                obstacle_cylinders(scene, positions, skip, held, offset, params), grip_axis=axis)
+    return Goal(region, height, keep_out, cylinders, grip_axis=axis)

@@ -26,7 +26,8 @@ of the shoulder, and its centre reachable with the gripper pointing down at ever
 working height, :data:`WORK_HEIGHTS`, by the kinematics the controller uses:
 :func:`labkit.robot.reach.reach_down`), a region lower than an object, ``inter`` too
 low above the table (:data:`INTER_CLEARANCE`) or not reachable with the gripper down,
-overlapping regions, an object that does not fit its region or the gripper, and a task
+overlapping regions, an object that does not fit its region, the gripper opening or the
+open hand (:data:`~labkit.robot.shapes.OPEN_HAND_WIDTH`), and a task
 formula naming an unknown object or label (with the closest known name suggested).
 
 Examples
@@ -54,6 +55,7 @@ from types import MappingProxyType
 from labkit.errors import LabkitError, SceneError
 from labkit.ltl import check_cosafe, parse
 from labkit.resources import scene_file
+from labkit.robot.shapes import OPEN_HAND_WIDTH
 
 INTER = "inter"
 """Name of the intermediate location loc_inter (§3.2): the gripper, and what it holds."""
@@ -497,6 +499,9 @@ def _validate(scene: Scene) -> None:
         if min(obj.size[:2]) > scene.robot.gripper_opening:
             raise SceneError(f"{where}: {obj.name!r} is wider than the gripper opening "
                              f"{scene.robot.gripper_opening} m")
+        if min(obj.size[:2]) > OPEN_HAND_WIDTH:
+            raise SceneError(f"{where}: {obj.name!r} is {min(obj.size[:2]):.3f} m across its narrower side, "
+                             f"wider than the open hand fits around ({OPEN_HAND_WIDTH:.3f} m)")
         for loc in scene.locations:  # any object may be placed in any region
             if max(obj.size[:2]) > max(loc.size[:2]) or min(obj.size[:2]) > min(loc.size[:2]):
                 raise SceneError(f"{where}: {obj.name!r} does not fit region {loc.name!r}")

@@ -170,6 +170,19 @@ FINGERTIP_DEPTH = float(finger_points(0.0)[2, 2] + FINGER_BASE_Z + FINGER_THICK 
 KNUCKLE_HEIGHT = -float(finger_points(0.0)[1, 2] + FINGER_BASE_Z)
 
 
+def _open_hand_width() -> float:
+    """Widest box side (m) that fits centred between the open fingers at the knuckles."""
+    inner = FINGER_RADIUS + float(finger_points(0.0)[1, 0]) - FINGER_THICK / 2  # a knuckle's inner face, off-axis
+    half = min(inner * abs(np.cos(phi)) - FINGER_WIDTH / 2 * abs(np.sin(phi)) for phi in FINGER_PHI)
+    return 2.0 * half
+
+
+#: The widest side (m) of a box the open hand fits around, across its closing axis (the
+#: thumb opposite the two fingers), with the box centred: a graspable object's narrower
+#: side must be narrower than this.
+OPEN_HAND_WIDTH = _open_hand_width()
+
+
 def fingertip_reach(q: float) -> float:
     """Distance (m) from the approach axis to the inner face of a fingertip at joint angle ``q``."""
     return FINGER_RADIUS + float(finger_points(q)[2, 0]) - FINGER_THICK / 2

@@ -8,8 +8,8 @@ soon as any of them has moved by 0.5 mm, so a moved object is avoided and a disp
 object to be grasped is followed); a *close* or *open* phase moves the fingers.
 
 A reach phase ends when the end effector is inside the region, within ``tol`` of the
-height and pointing down (and, grasping, turned to the object: the hand first turns at
-the travel height, then descends). It fails the step with a
+height and pointing down (and, grasping, turned to the object: the hand first goes over
+the object at the travel height and turns, then descends). It fails the step with a
 :class:`~labkit.errors.SimulationError` that says why: at once when the target region
 has no free spot (naming the object in the way), after ``stall_time`` without progress
 (naming the constraints that hold the hand back), after ``timeout`` at the latest.
@@ -188,7 +188,7 @@ class Executor:
             where[self._object_index[self.held]] = 0.0
         key = (phase, step.ee, self.held, aligned, where.tobytes())
         if key != self._goal_key:
-            positions = {n: T[:3, 3] for n, T in poses.items() if n != self.held}
+            positions = {n: T[:3, 3] for n, T in poses.items()}
             axis = None
             if phase.height == "grasp":
                 hand_x = self.arm.ee_pose(self.q)[:3, 0]
@@ -227,7 +227,7 @@ class Executor:
             if result.status == "solver-failed":
                 raise SimulationError(f"{where}: the QP solver failed ({result.detail})")
             left = self._left(result, goal, tol)
-            if left[0] <= 0.0 or (not aligned and left[4] <= 0.0 and left[3] <= 0.0):
+            if left[0] <= 0.0:  # a grasp: over the object and turned, at the travel height; now descend
                 if aligned:
                     return
                 aligned = True

@@ -1,4 +1,6 @@
-"""The paper's tasks executed on the simulated JACO, judged from the simulator."""
+"""Plans executed on the simulated JACO: files, displacements, failures that say why.
+
+The task runs themselves (success, penetration, clearances, limits) are in test_tasks.py."""
 import json
 import subprocess
 import sys
@@ -11,18 +13,15 @@ from labkit.errors import LabkitError, SceneError, SimulationError
 from labkit.execution import DisplaceError, Params, PlanStepError, motion_phases, parse_displace
 from labkit.planning import load_scene, plan_task
 from labkit.robot.jaco import jaco
+from labkit.resources import scene_file
 from labkit.sim import Executor, execute, execute_plan, run_task
+from labkit.sim.files import TRAJECTORY_COLUMNS
 from labkit.sim.world import build_world
 
 
 @pytest.fixture(scope="module")
 def scene():
     return load_scene()
-
-
-@pytest.fixture(scope="module", params=["task1", "task2"])
-def paper_run(request):
-    return run_task(None, request.param, progress=False)
 
 
 def test_plan_steps_map_to_controller_goals():
@@ -33,48 +32,6 @@ def test_plan_steps_map_to_controller_goals():
     assert kinds("PLACE", "heat") == [("reach", "place"), ("open", None), ("reach", "travel")]
     with pytest.raises(PlanStepError, match="only at locations"):
         motion_phases("GRASP", "inter")
-
-
-def test_paper_task_succeeds_as_judged_by_the_simulator(paper_run, scene):
-    report, ex = paper_run.report, paper_run.execution
-    plan = paper_run.plan
-    assert report["success"] and report["completed"] and report["error"] is None
-    assert report["failure_reasons"] == [] and paper_run.verdict.success
-    # the run was judged with the very DFA the plan was searched with
-    assert plan is paper_run.planning.plan and plan.task.dfa is paper_run.planning.dfa
-    assert [s["status"] for s in report["steps"]] == ["done"] * len(plan)
-    # the observed letters drive the DFA through the same states as the plan
-    assert report["trace_accepted"] and report["observed_dfa_run"] == report["planned_dfa_run"]
-    # final positions, read back from the simulator's log, lie in the planned regions
-    final = plan.final_arrangement
-    for j, name in enumerate(ex.object_names):
-        assert scene.locate(ex.objects[-1, j]) == final[name]
-    assert report["final_arrangement"] == final
-
-
-def test_paper_task_keeps_clear_and_within_limits(paper_run):
-    report, ex = paper_run.report, paper_run.execution
-    assert report["min_clearance_m"] >= 0.0
-    assert np.nanmin(np.where(np.isfinite(ex.clearance), ex.clearance, np.nan)) == report["min_clearance_m"]
-    arm = jaco()
-    assert np.all(np.abs(ex.qd) <= arm.qd_max + 1e-9)
-    assert arm.within_limits(ex.q.min(axis=0)) and arm.within_limits(ex.q.max(axis=0))
-    # the log is an exact Euler integration of the commanded velocities
-    assert np.allclose(np.diff(ex.q, axis=0), 0.01 * ex.qd[1:], atol=1e-12)
-
-
-def test_held_object_travels_with_the_gripper(paper_run, scene):
-    ex, plan = paper_run.execution, paper_run.plan
-    arm = jaco(base=scene.robot.pose())
-    for k, node in enumerate(plan.nodes[1:], start=1):
-        if node.action != "HOLD":
-            continue
-        rows = np.flatnonzero(ex.step_of == k)
-        j = ex.object_names.index(node.held)
-        # a rigid grasp: in the hand's frame the object keeps its offset (to 1 mm)
-        local = np.array([arm.ee_pose(ex.q[i])[:3, :3].T @ (ex.objects[i, j] - ex.ee[i]) for i in rows])
-        assert np.ptp(local, axis=0).max() < 1e-3
-        assert np.all(ex.ee[rows, 2] - ex.objects[rows, j, 2] > 0.01)  # below the hand
 
 
 def test_displaced_object_is_followed_and_the_run_succeeds(scene):
@@ -143,9 +100,79 @@ def test_cli_run_writes_report_gif_and_plots(tmp_path):
     assert [s["action"] for s in report["steps"]] == ["MOVE", "GRASP", "HOLD", "HOLD", "PLACE"]
     assert all(set(s) >= {"action", "duration", "status"} for s in report["steps"])
     names = sorted(p.rsplit("/", 1)[-1] for p in report["files"])
-    assert names == ["clearance.png", "ee_path.png", "run.gif", "run.json"]
+    assert names == ["clearance.png", "ee_path.png", "run.gif", "run.json", "trajectory.npz"]
+    grasp = report["steps"][1]["grasp"]
+    assert grasp["object"] == "meat" and grasp["finger_contacts"] == 3 and len(grasp["finger_angles_rad"]) == 3
+    assert report["max_penetration_m"] <= 1e-3 and report["moved_by_hand"] == []
     gif = Image.open(tmp_path / "run.gif")
     assert gif.n_frames > 5 and gif.info["duration"] == 100 and gif.size == (320, 240)
+    # the trajectory replays the run outside labkit: its columns as documented, its last poses the verdict's
+    data = np.load(tmp_path / "trajectory.npz")
+    assert set(data.files) == set(TRAJECTORY_COLUMNS)
+    n = report["control_steps"]
+    assert data["t"].shape == (n,) and data["q"].shape == (n, 6) and data["fingers"].shape == (n, 3)
+    assert data["object_pose"].shape == (n, 4, 7) and list(data["objects"]) == ["meat", "salad", "book", "pen"]
+    assert data["t"][-1] == pytest.approx(report["sim_seconds"])
+    scene = load_scene()
+    final = {str(name): scene.locate(pose[:3]) for name, pose in zip(data["objects"], data["object_pose"][-1])}
+    assert final == report["final_arrangement"]
+    assert np.allclose(np.linalg.norm(data["object_pose"][:, :, 3:], axis=2), 1.0)
+    arm = jaco(base=scene.robot.pose())
+    assert np.allclose(arm.ee_pose(data["q"][-1])[:3, 3], data["ee"][-1], atol=1e-6)
+
+
+def test_a_blocked_region_fails_at_once_naming_the_object_in_the_way():
+    # the meat is pushed into heat (control step 100) before the salad is brought there
+    report = run_task(None, "E salad@heat", displace="meat:0.02,-0.28@100", progress=False).report
+    assert not report["success"] and report["moved_by_hand"] == ["meat"]
+    failed = report["steps"][-1]
+    assert failed["status"] == "failed" and failed["action"] == "HOLD" and failed["ee"] == "heat"
+    assert failed["duration"] < 0.05  # refused when the step begins, not after a timeout
+    assert "region 'heat' has no free spot for salad: meat is in the way" in report["error"]
+    assert report["error"].startswith("step 4 (HOLD salad inter -> heat)")
+
+
+def test_a_region_is_used_where_it_is_free():
+    # the apple is pushed into the middle of the tray (40 cm wide); the toast goes beside it
+    scene = load_scene(scene_file("breakfast"))
+    run = run_task(scene, "E toast@tray", displace="apple:0.13,0.22@100", progress=False)
+    report, ex = run.report, run.execution
+    assert report["success"], report["failure_reasons"]
+    assert report["moved_by_hand"] == ["apple"] and report["final_arrangement"]["apple"] == "tray"
+    toast, apple = (ex.objects[-1, ex.object_names.index(n)] for n in ("toast", "apple"))
+    tray = np.array(scene.location("tray").centre[:2])
+    assert np.linalg.norm(apple[:2] - tray) < 0.01                  # the usual spot is taken
+    assert scene.locate(toast) == "tray" and abs(toast[0] - apple[0]) > 0.08
+    assert report["max_penetration_m"] <= 1e-3 and report["min_clearance_m"] >= 0.0
+
+
+def test_a_stall_ends_the_step_with_its_reason():
+    # the salad is pushed next to the meat: its cylinder covers the meat, the hand cannot descend
+    report = run_task(None, "E meat@heat", displace="salad:-0.86,0@100", progress=False).report
+    assert not report["success"]
+    failed = report["steps"][-1]
+    assert failed["action"] == "GRASP" and failed["status"] == "failed"
+    assert "stalled: no progress for 2 s" in report["error"] and "held back by salad" in report["error"]
+    assert failed["duration"] < 10.0  # the stall, not the 25 s timeout
+
+
+def test_an_object_moved_by_hand_that_the_task_never_touches_does_not_fail_it():
+    # the pen is pushed out of its region; the task (meat to heat) is still done as asked
+    report = run_task(None, "E meat@heat", displace="pen:-0.15,0@100", progress=False).report
+    assert report["success"], report["failure_reasons"]
+    assert report["moved_by_hand"] == ["pen"] and report["final_arrangement"]["pen"] is None
+    assert report["moved_by_plan"] == ["meat"] and not report["arrangement_matches"]
+
+
+@pytest.mark.parametrize("displace, message", [
+    ("meat:0.96,0@50", r"refused at control step 50: meat would end \d+ mm inside salad"),
+    ("pen:-0.30,-0.06@50", r"refused at control step 50: pen would end \d+ mm inside the robot's base"),
+    ("pen:0,0.2@50", r"refused: pen would stand at \(0.300, 0.560\) m, off the table"),
+])
+def test_a_displacement_into_a_body_or_off_the_table_is_refused(displace, message):
+    with pytest.raises(DisplaceError, match=message) as info:
+        run_task(None, "E meat@heat", displace=displace, progress=False)
+    assert "np.float64" not in str(info.value)
 
 
 def test_displacing_the_held_object_is_refused_with_a_clear_message():
