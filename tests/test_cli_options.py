@@ -48,6 +48,14 @@ def test_the_readme_documents_every_command_option_and_choice():
 
 
 @pytest.fixture(scope="module")
+def one_notebook(tmp_path_factory):
+    """A course of one quick notebook, for ``labkit book``."""
+    root = tmp_path_factory.mktemp("course")
+    shutil.copy(ROOT / "notebooks" / "01_ltl_semantics.ipynb", root)
+    return root
+
+
+@pytest.fixture(scope="module")
 def submissions(tmp_path_factory):
     root = tmp_path_factory.mktemp("class")
     (root / "alice").mkdir()
@@ -56,7 +64,8 @@ def submissions(tmp_path_factory):
 
 
 #: One invocation per option (and per choice): (argv, exit code). {tmp} is a fresh folder,
-#: {class} a class of one student, {notebooks} the course notebooks.
+#: {class} a class of one student, {notebooks} the course notebooks, {one_notebook} a course
+#: of one notebook, {video} a file in a fresh folder.
 EXAMPLES = [
     (["dfa", "E(meat@heat & X E meat@pers)"], 0),
     (["dfa", "E(meat@heat & X E meat@pers)", "--json"], 0),
@@ -72,7 +81,14 @@ EXAMPLES = [
     (["plan", "--task", "E(meat@heat & meat@pers)"], 1),
     (["run", "--task", "E pen@pen", "--out", "{tmp}", "--gif", "--displace", "book:0.01,0@0", "--json",
       "--scene", "{scene}"], 0),
+    (["run", "--task", "E pen@pen", "--out", "{tmp}", "--video", "{video}", "--size", "64x48"], 0),
     (["render", "--out", "{tmp}", "dfa_phi1", "--json"], 0),
+    (["render", "--out", "{tmp}", "dfa_phi1", "--format", "png", "--dpi", "72"], 0),
+    (["render", "--out", "{tmp}", "dfa_phi1", "--format", "svg"], 0),
+    (["render", "--out", "{tmp}", "sim_scene_top", "--format", "pdf"], 0),
+    (["render", "--list", "--json"], 0),
+    (["book", "--out", "{tmp}", "--notebooks", "{one_notebook}"], 0),
+    (["book", "--out", "{tmp}", "--notebooks", "{one_notebook}", "--student", "--json"], 0),
     (["bench", "--quick", "--json", "dfa"], 0),
     (["demo", "--out", "{tmp}"], 0),
     (["release", "{notebooks}", "--out", "{tmp}"], 0),
@@ -97,8 +113,9 @@ def test_every_option_and_choice_is_exercised():
 
 
 @pytest.mark.parametrize("argv, code", EXAMPLES, ids=[" ".join(a[:3]) for a, _ in EXAMPLES])
-def test_every_example_runs(argv, code, tmp_path, submissions, capsys):
+def test_every_example_runs(argv, code, tmp_path, submissions, one_notebook, capsys):
     fill = {"{tmp}": str(tmp_path / "out"), "{class}": str(submissions), "{notebooks}": str(ROOT / "notebooks"),
+            "{video}": str(tmp_path / "run.mp4"), "{one_notebook}": str(one_notebook),
             "{scene}": str(ROOT / "assets" / "scenes" / "assistive.toml"), "{checks}": str(ROOT / "tests" / "checks")}
     argv = [fill.get(a, a) for a in argv]
     assert main(argv) == code
