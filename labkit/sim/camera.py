@@ -67,6 +67,18 @@ def top_camera(scene) -> Camera:
                   fov=16.0, near=3.0, far=7.0)
 
 
+def closeup_camera(T_hand, centre, distance: float = 0.24) -> Camera:
+    """A camera near the hand, looking at a grasped object's ``centre`` (3,) along the hand's y
+    axis (``T_hand``, the end effector's world pose): the fingers, which close along the
+    hand's x axis, touch the object's faces at the left and right of the picture.
+    It looks slightly down, from ``distance`` m away."""
+    T_hand, centre = np.asarray(T_hand, float), np.asarray(centre, float)
+    side = T_hand[:3, 1] * (1.0, 1.0, 0.0)
+    side /= max(float(np.linalg.norm(side)), 1e-9)
+    eye = centre + distance * (0.94 * side + np.array([0.0, 0.0, 0.34]))
+    return Camera(eye=tuple(eye), target=tuple(centre + (0.0, 0.0, 0.01)), fov=40.0, near=0.02, far=3.0)
+
+
 def render(client: int, camera: Camera, width: int = 640, height: int = 480) -> np.ndarray:
     """One RGB frame (h, w, 3) uint8 from ``camera`` with the tiny (CPU) renderer."""
     _, _, rgba, _, _ = p.getCameraImage(

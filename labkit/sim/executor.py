@@ -46,7 +46,7 @@ from labkit.execution.bodies import static_parts
 from labkit.planning import GRASP, PLACE
 from labkit.robot.jaco import jaco
 from labkit.robot.shapes import FINGER_Q_MAX
-from labkit.sim.camera import overview_camera, render
+from labkit.sim.camera import closeup_camera, overview_camera, render
 from labkit.sim.clearance import ClearanceMonitor
 from labkit.sim.grip import FINGERS, contact_angles, finger_contacts, holds
 from labkit.sim.record import Execution, Recorder, StepRecord
@@ -74,10 +74,14 @@ class Executor:
         frame width and height (pixels).
     displace : Displacement, optional
         move an object by (dx, dy) at a control step (the reactivity demo).
+    closeups : bool
+        at every grasp, once the fingers have closed, render the hand from nearby
+        (:func:`~labkit.sim.camera.closeup_camera`, ``frame_size``) into
+        :attr:`Execution.closeups <labkit.sim.record.Execution>`.
     """
 
     def __init__(self, world, params: Params = Params(), q0=None, frame_every: int = 0,
-                 frame_size=(320, 240), displace=None):
+                 frame_size=(320, 240), displace=None, closeups: bool = False):
         scene = world.scene
         self.world, self.scene, self.params, self.displace = world, scene, params, displace
         self.arm = jaco(base=scene.robot.pose())
@@ -97,6 +101,8 @@ class Executor:
         camera = overview_camera(scene)
         self.recorder = Recorder(self.monitor.bodies, self.monitor.groups, tuple(world.bodies),
                                  lambda: render(world.client, camera, *frame_size))
+        self.closeups = (lambda T_hand, centre: render(world.client, closeup_camera(T_hand, centre), *frame_size)) \
+            if closeups else None
         self._goal_key, self._goal = None, None
         self._object_index = {name: i for i, name in enumerate(world.bodies)}
         world.set_arm(self.q)
@@ -276,6 +282,9 @@ class Executor:
         record.grasp = {"object": target, "finger_angles_rad": [round(float(a), 6) for a in self.fingers],
                         "finger_contacts": int(sum(c is not None for c in contacts)),
                         "contact_distances_m": [None if c is None else round(float(c), 6) for c in contacts]}
+        if self.closeups is not None:
+            image = self.closeups(self.world.link_pose("jaco_link_6"), self.poses[target][:3, 3])
+            self.recorder.closeups.append((record.index, target, image))
         if not holds(contacts):
             touching = [FINGERS[k] for k, c in enumerate(contacts) if c is not None]
             raise SimulationError(f"{where}: the fingers closed without holding {target} "
@@ -383,7 +392,7 @@ class Executor:
 
 
 def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 0, frame_size=(320, 240),
-            displace=None, on_step=None, raise_on_failure: bool = False) -> Execution:
+            displace=None, on_step=None, raise_on_failure: bool = False, closeups: bool = False) -> Execution:
     """Run ``plan`` in ``world`` with a fresh :class:`Executor`; its log (see :meth:`Executor.execute`)."""
-    executor = Executor(world, params, q0, frame_every, frame_size, displace)
+    executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups)
     return executor.execute(plan, on_step, raise_on_failure)

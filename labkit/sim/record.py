@@ -56,7 +56,8 @@ class Execution:
     (steps,) the distance of the hand to the object it grips (+inf when none); the exact
     run minima ``min_by_link`` and ``min_by_body`` (name -> m); the :class:`StepRecord`
     of each plan step; rendered ``frames`` and their wall time (``render_seconds``);
-    ``error`` if a step failed."""
+    ``error`` if a step failed; ``closeups``, ``(plan step, object, image)`` of each grasp
+    when the run rendered them."""
 
     steps: list
     t: np.ndarray
@@ -79,6 +80,7 @@ class Execution:
     frames: list
     render_seconds: float = 0.0
     error: str | None = None
+    closeups: list = field(default_factory=list)
 
     @property
     def sim_seconds(self) -> float:
@@ -107,6 +109,7 @@ class Recorder:
         self.object_names = tuple(object_names)
         self.rows = {key: [] for key in self.KEYS}
         self._render, self.frames, self.render_seconds = render, [], 0.0
+        self.closeups = []
 
     def add(self, t: float, q, qd, ee, fingers, step: int, measure, poses) -> None:
         """One control step's row: ``measure`` a :class:`~labkit.sim.clearance.Measure`,
@@ -141,4 +144,4 @@ class Recorder:
                          rows("objects", k, 3), rows("object_quats", k, 4), self.object_names, rows("fingers", 3),
                          dict(zip(self.link_names, map(float, by_group))),
                          dict(zip(self.clearance_names, map(float, by_body))),
-                         self.frames, self.render_seconds, error)
+                         self.frames, self.render_seconds, error, self.closeups)

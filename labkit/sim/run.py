@@ -44,7 +44,7 @@ class Run:
 
 
 def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame_every: int = 0,
-                 frame_size=(320, 240), q0=None, progress=None) -> Run:
+                 frame_size=(320, 240), q0=None, progress=None, closeups: bool = False) -> Run:
     """Execute ``plan`` on the simulated JACO in ``scene`` and judge it from the simulator.
 
     Parameters
@@ -64,6 +64,8 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
         start configuration (default: gripper down at ``inter``).
     progress : bool or None
         a progress bar over the plan steps (None: on a terminal / in Jupyter).
+    closeups : bool
+        render the hand from nearby at every grasp (``run.execution.closeups``).
 
     Returns
     -------
@@ -78,7 +80,7 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
     world = build_world(scene, plan.initial_arrangement)
     t_exec = time.perf_counter()
     try:
-        executor = Executor(world, params, q0, frame_every, frame_size, displace)
+        executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups)
         observed = [executor.arrangement()]
         ex = executor.execute(plan, on_step=(lambda r: update(1)) if update else None)
     finally:
@@ -133,7 +135,7 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
 
 
 def run_task(scene=None, task: str = "task2", *, params: Params = Params(), displace=None, frame_every: int = 0,
-             frame_size=(320, 240), progress=None) -> Run:
+             frame_size=(320, 240), progress=None, closeups: bool = False) -> Run:
     """Plan ``task`` in ``scene`` (:func:`~labkit.planning.plan_task`), then :func:`execute_plan`.
 
     ``task`` is a task name of the scene, a co-safe formula over ``obj@label``, or a
@@ -156,7 +158,7 @@ def run_task(scene=None, task: str = "task2", *, params: Params = Params(), disp
     if not result.found:
         raise LabkitError(f"task {result.task.name!r} has no plan in scene {scene.name!r}: {result.reason}")
     run = execute_plan(scene, result.plan, params=params, displace=displace, frame_every=frame_every,
-                       frame_size=frame_size, progress=progress)
+                       frame_size=frame_size, progress=progress, closeups=closeups)
     run.report["wall_seconds"] = time.perf_counter() - t0
     return Run(run.report, run.execution, run.plan, run.scene, run.verdict, result)
 

@@ -1,8 +1,8 @@
 """Course figures of stage 7 (the simulated JACO), registered for ``labkit render``.
 
 Scene snapshots (Figure 5's overview camera, a top view with the regions labelled), the
-last frames of both paper tasks, and the plots of a run: the end-effector path and the
-clearances over time. Under ``LABKIT_FAST`` the images are smaller.
+last frames of both paper tasks, close-ups of every grasp of both, and the plots of a
+run: the end-effector path and the clearances over time. Under ``LABKIT_FAST`` the images are smaller.
 """
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ def scene_snapshot(view: str = "overview", scene=None, size=None):
 
 @lru_cache(maxsize=4)
 def _task_run(task: str):
-    return run_task(None, task, frame_every=10 ** 9, frame_size=_size(), progress=False)
+    return run_task(None, task, frame_every=10 ** 9, frame_size=_size(), progress=False, closeups=True)
 
 
 def run_image(run):
@@ -55,6 +55,28 @@ def run_image(run):
     where = "  ".join(f"{o}:{final[o]}" for o in final)
     h, w = image.shape[:2]
     return Image.fromarray(label(image, [(verdict, (w / 2, 10)), (where, (w / 2, h - 10))]))
+
+
+def grasp_closeups(run, columns: int = 2):
+    """Every grasp of a run seen from beside the hand as the fingers have closed (the run
+    rendered with ``closeups=True``), in a grid, each labelled with its plan step, the
+    finger contacts PyBullet counts and the deepest penetration of the step (PIL)."""
+    from PIL import Image
+
+    shots = run.execution.closeups
+    if not shots:
+        raise ValueError("this run rendered no close-ups: execute it with closeups=True")
+    grasps = {s["index"]: s["grasp"] for s in run.report["steps"] if s.get("grasp")}
+    h, w = shots[0][2].shape[:2]
+    rows = -(-len(shots) // columns)
+    sheet = np.full((rows * h, columns * w, 3), 255, dtype=np.uint8)
+    for i, (index, obj, image) in enumerate(shots):
+        g = grasps.get(index, {})
+        text = (f"step {index}: GRASP {obj}, {g.get('finger_contacts', '?')} finger contacts, "
+                f"deepest {g.get('max_penetration_m', float('nan')) * 1000:.2f} mm")
+        r, c = divmod(i, columns)
+        sheet[r * h:(r + 1) * h, c * w:(c + 1) * w] = label(image, [(text, (w / 2, h - 10))])
+    return Image.fromarray(sheet)
 
 
 def last_frame(task: str):
@@ -136,27 +158,29 @@ def plot_ee_path(ex, scene, title: str = ""):
 
 
 def plot_clearance(ex, title: str = ""):
-    """Clearance (fcl) of the gripper + held object to each obstacle over time, and the minimum."""
-    fig, ax = plt.subplots(figsize=(9, 4))
-    if len(ex.t):
-        for j, name in enumerate(ex.clearance_names):
-            col = ex.clearance[:, j]
+    """Clearance (fcl) of the robot to each body over time (left) and of each link group to any
+    body (right), with the minimum. Values above 5 cm are lower bounds (the monitor's cutoff)."""
+    fig, (ax, ag) = plt.subplots(1, 2, figsize=(12, 4), sharey=True)
+    for axis, data, names in ((ax, ex.clearance, ex.clearance_names), (ag, ex.link_clearance, ex.link_names)):
+        if not len(ex.t):
+            axis.text(0.5, 0.5, "nothing measured: the plan had no motion", ha="center", transform=axis.transAxes)
+            continue
+        for j, name in enumerate(names):
+            col = data[:, j]
             if np.isfinite(col).any():
-                ax.plot(ex.t, np.where(np.isfinite(col), col, np.nan), lw=1, label=name)
-        low = np.min(np.where(np.isfinite(ex.clearance), ex.clearance, np.inf), axis=1)
-        ax.plot(ex.t, low, "k", lw=1.6, label="minimum")
+                axis.plot(ex.t, np.where(np.isfinite(col), col, np.nan), lw=1, label=name.replace("_", " "))
+        low = np.min(np.where(np.isfinite(data), data, np.inf), axis=1)
+        axis.plot(ex.t, low, "k", lw=1.6, label="minimum")
         k = int(np.argmin(low))
-        ax.annotate(f"min {low[k] * 1000:.1f} mm", (ex.t[k], low[k]), xytext=(10, 25),
-                    textcoords="offset points", arrowprops={"arrowstyle": "->"}, fontsize=8)
-    ax.axhline(0.0, color="r", lw=0.8, ls="--")
-    ax.set_yscale("symlog", linthresh=0.01)
-    ax.set_xlabel("time (s)")
+        axis.annotate(f"min {low[k] * 1000:.1f} mm", (ex.t[k], low[k]), xytext=(10, 25),
+                      textcoords="offset points", arrowprops={"arrowstyle": "->"}, fontsize=8)
+        axis.axhline(0.0, color="r", lw=0.8, ls="--")
+        axis.set_yscale("symlog", linthresh=0.01)
+        axis.set_xlabel("time (s)")
+        axis.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.set_ylabel("clearance (m, symlog)")
-    ax.set_title(f"clearance of gripper and held object {title}".strip())
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    else:
-        ax.text(0.5, 0.5, "nothing measured: the plan had no motion", ha="center", transform=ax.transAxes)
+    ax.set_title(f"robot to each body {title}".strip())
+    ag.set_title(f"each link group to any body {title}".strip())
     fig.tight_layout()
     return fig
 
@@ -197,6 +221,16 @@ def sim_task2_last_frame():
     return last_frame("task2")
 
 
+def sim_task1_grasps():
+    """Task 1: every GRASP from beside the hand, the fingers closed on the object's faces."""
+    return grasp_closeups(_task_run("task1"))
+
+
+def sim_task2_grasps():
+    """Task 2: every GRASP from beside the hand (the book across its narrow side)."""
+    return grasp_closeups(_task_run("task2"))
+
+
 def sim_task2_ee_path():
     """Task 2: the end-effector path over the regions and its height over time."""
     run = _task_run("task2")
@@ -209,7 +243,7 @@ def sim_reactivity():
 
 
 def sim_task2_clearance():
-    """Task 2: clearance of the gripper (and held object) to every obstacle, per control step."""
+    """Task 2: clearance of every robot link (and the held object) to every body, per control step."""
     return plot_clearance(_task_run("task2").execution, "(task2)")
 
 
@@ -218,6 +252,8 @@ FIGURES = {
     "sim_scene_top": Figure(sim_scene_top, "00_tour"),
     "sim_task1_last_frame": Figure(sim_task1_last_frame, "07_pick_and_place"),
     "sim_task2_last_frame": Figure(sim_task2_last_frame, "07_pick_and_place"),
+    "sim_task1_grasps": Figure(sim_task1_grasps, "07_pick_and_place"),
+    "sim_task2_grasps": Figure(sim_task2_grasps, "07_pick_and_place"),
     "sim_task2_ee_path": Figure(sim_task2_ee_path, "07_pick_and_place"),
     "sim_task2_clearance": Figure(sim_task2_clearance, "07_pick_and_place"),
     "sim_reactivity": Figure(sim_reactivity, "07_pick_and_place"),

@@ -231,8 +231,21 @@ def test_scene_snapshots_are_registered_figures():
 
     figures = registry()
     for name in ("sim_scene_overview", "sim_scene_top", "sim_task1_last_frame", "sim_task2_last_frame",
-                 "sim_task2_ee_path", "sim_task2_clearance", "sim_reactivity"):
+                 "sim_task1_grasps", "sim_task2_grasps", "sim_task2_ee_path", "sim_task2_clearance", "sim_reactivity"):
         assert figures[name] is viz.FIGURES[name]
     image = np.asarray(viz.sim_scene_overview())
     assert image.shape == (240, 320, 3)          # LABKIT_FAST shrinks it
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 50   # a real picture, not a blank frame
+
+
+def test_every_grasp_is_seen_from_beside_the_hand():
+    from labkit.sim import run_task, viz
+
+    run = run_task(None, "E meat@heat", closeups=True, frame_size=(160, 120), progress=False)
+    (index, obj, image), = run.execution.closeups
+    assert (index, obj) == (2, "meat") and image.shape == (120, 160, 3)
+    # the meat (red) fills the middle of the picture, the dark fingers stand at its sides
+    r, g, b = image[50:80, 65:95].reshape(-1, 3).mean(axis=0)
+    assert r > 120 and g < 60 and b < 60
+    sheet = np.asarray(viz.grasp_closeups(run, columns=2))
+    assert sheet.shape == (120, 320, 3) and np.array_equal(sheet[:100, :160], image[:100])
