@@ -47,6 +47,8 @@ GRIP_GROUPS = ("hand", "fingers")
 BASE_LINK = "jaco_link_0"
 #: Distances below this (m) are computed exactly at every step.
 CUTOFF = 0.05
+#: The covering spheres' bounds are computed anew once a shape has moved by this much (m).
+REFRESH = 0.02
 #: A pair's last exact distance is reused while its relative pose moves by less than this
 #: (m, and rad in each rotation entry): resting objects jitter by ~1 um a step in PyBullet.
 REUSE = 1e-5
@@ -69,6 +71,14 @@ _REQUEST = fcl.DistanceRequest(enable_signed_distance=True)
 def _transform(T) -> fcl.Transform:
     T = np.asarray(T, dtype=float)
     return fcl.Transform(T[:3, :3], T[:3, 3])
+
+
+def _shift(T, T0, reach) -> np.ndarray:
+    """How far (m) any point of each shape moved from poses ``T0`` to ``T`` (k, 4, 4), at most:
+    ``|dt| + |dR|_F reach``, ``reach`` (k,) the farthest point from the shape's origin."""
+    dT = T[:, :3] - T0[:, :3]
+    return np.sqrt(np.einsum("ki,ki->k", dT[:, :, 3], dT[:, :, 3])) + np.sqrt(
+        np.einsum("kij,kij->k", dT[:, :, :3], dT[:, :, :3])) * reach
 
 
 def covering_spheres(kind: str, size) -> tuple:
@@ -228,6 +238,8 @@ class ClearanceMonitor:
         self._run_group = np.full(len(self.groups), np.inf)
         self._run_body = np.full(len(self.bodies), np.inf)
         self._threshold = None
+        self._part_reach = np.array([float(np.linalg.norm(h)) + r for h, r in zip(self._half, self._round)])
+        self._bounds, self._at = None, None
         self.max_penetration = 0.0
 
     def minima(self) -> tuple:
@@ -288,14 +300,11 @@ class ClearanceMonitor:
             self._rel[n], self._val[n] = np.nan, np.nan
             self._held = held
             self._reach[n] = float(np.linalg.norm(self._sizes[held]) / 2) if held else 0.0
+            self._bounds = None
         skip, gripping, measured = self._mode(held, grip, support and held is not None)
-        if held is None:
-            D = np.empty((n + 1, len(parts_T)))
-            D[:n] = self._covers[None].bounds(movers[:n], parts_T, self._half, self._round)
-            D[n] = np.inf
-        else:
+        if held is not None:
             movers[n] = object_poses[held]
-            D = self._covers[held].bounds(movers, parts_T, self._half, self._round)
+        D = self._sphere_bounds(n)
         if self._threshold is None:  # pairs below it are computed exactly (module docstring)
             threshold = np.maximum(np.maximum(self._run_group[self._group][:, None], self._run_body[self._body][None]),
                                    CUTOFF)
@@ -317,6 +326,24 @@ class ClearanceMonitor:
             self._threshold = None
         self.max_penetration = max(self.max_penetration, penetration)
         return Measure(by_body, by_group, penetration, grip_d)
+
+    def _sphere_bounds(self, n) -> np.ndarray:
+        """Lower bounds (movers, parts) from the covering spheres: computed anew when any shape
+        has moved by :data:`REFRESH` since the last time, else the last ones less how far
+        each mover and each part has moved since (the Hausdorff distance of its shape)."""
+        movers, parts_T = self._movers, self._parts_T
+        if self._bounds is not None:
+            moved = _shift(movers, self._at[0], self._reach)[:, None] + _shift(parts_T, self._at[1], self._part_reach)
+            if moved.max() <= REFRESH:
+                return self._bounds - moved
+        if self._held is None:
+            bounds = np.empty((n + 1, len(parts_T)))
+            bounds[:n] = self._covers[None].bounds(movers[:n], parts_T, self._half, self._round)
+            bounds[n] = np.inf
+        else:
+            bounds = self._covers[self._held].bounds(movers, parts_T, self._half, self._round)
+        self._bounds, self._at = bounds, (movers.copy(), parts_T.copy())
+        return bounds.copy()
 
     def _refine(self, D, ms, js, threshold, n) -> None:
         """Exact distances where the bounds in ``D`` of the pairs ``(ms, js)`` are below ``threshold``.

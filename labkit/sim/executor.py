@@ -50,7 +50,7 @@ from labkit.sim.camera import closeup_camera, overview_camera, render
 from labkit.sim.clearance import ClearanceMonitor
 from labkit.sim.grip import FINGERS, contact_angles, finger_contacts, holds
 from labkit.sim.record import Execution, Recorder, StepRecord
-from labkit.sim.world import TIME_STEP, home_configuration, pose_matrices, quaternion
+from labkit.sim.world import TIME_STEP, home_configuration, pose_matrices
 
 #: Object motion (m) below which a goal is not rebuilt.
 GOAL_RESOLUTION = 5e-4
@@ -129,9 +129,11 @@ class Executor:
                 for name, T in self.object_poses().items()}
 
     def link_poses(self) -> np.ndarray:
-        """World poses (k, 4, 4) of the monitor's links, read from PyBullet."""
+        """World poses (k, 4, 4) of the monitor's links, read from PyBullet (the hand's position
+        and quaternion are kept in ``self._hand_state``)."""
         states = p.getLinkStates(self.world.robot, self._link_ids, computeForwardKinematics=True,
                                  physicsClientId=self.world.client)
+        self._hand_state = states[self._hand][4:6]
         return pose_matrices([s[4] for s in states], [s[5] for s in states])
 
     # ------------------------------------------------------------ one control period
@@ -147,10 +149,10 @@ class Executor:
         for _ in range(int(round(CONTROL_PERIOD / TIME_STEP))):
             world.step()
         self.q = self.q + CONTROL_PERIOD * qd
-        world.set_arm(self.q, qd)
+        world.set_arm(self.q, qd, motors=False)  # the next period sets the motors again
         links = self.link_poses()
         if self.held is not None:
-            self._carry(links[self._hand])
+            self._carry(*self._hand_state)
         self._read_objects()
         measure = self.monitor.measure(links, self.poses, held=self.held, grip=self.grip,
                                        support=support and self.held is not None)
@@ -314,17 +316,19 @@ class Executor:
     def _attach(self, name: str) -> None:
         """Make ``name`` part of the hand: massless (static to PyBullet) and moved with the hand
         every control step at its pose in the hand now (:meth:`_carry`)."""
-        T_hand = self.world.link_pose("jaco_link_6")
-        T_obj = self.poses[name]
-        self.grasp_pose = np.linalg.solve(T_hand, T_obj)
-        p.changeDynamics(self.world.bodies[name], -1, mass=0.0, physicsClientId=self.world.client)
+        client = self.world.client
+        hand = p.getLinkState(self.world.robot, self.world.links["jaco_link_6"], computeForwardKinematics=True,
+                              physicsClientId=client)[4:6]
+        obj = p.getBasePositionAndOrientation(self.world.bodies[name], physicsClientId=client)
+        self.grasp_pose = p.multiplyTransforms(*p.invertTransform(*hand), *obj)  # the object in the hand's frame
+        p.changeDynamics(self.world.bodies[name], -1, mass=0.0, physicsClientId=client)
         self.held = name
-        self.offset = float(T_hand[2, 3] - (T_obj[2, 3] - self.scene.object(name).size[2] / 2))
+        self.offset = float(hand[0][2] - (obj[0][2] - self.scene.object(name).size[2] / 2))
 
-    def _carry(self, T_hand) -> None:
-        """Put the held object at its grasp pose in the hand at ``T_hand`` (4x4)."""
-        T = T_hand @ self.grasp_pose
-        p.resetBasePositionAndOrientation(self.world.bodies[self.held], T[:3, 3].tolist(), quaternion(T[:3, :3]),
+    def _carry(self, position, orientation) -> None:
+        """Put the held object at its grasp pose in the hand, whose world pose is ``position``, ``orientation``."""
+        p.resetBasePositionAndOrientation(self.world.bodies[self.held],
+                                          *p.multiplyTransforms(position, orientation, *self.grasp_pose),
                                           physicsClientId=self.world.client)
 
     def _collide(self, name: str, enable: bool) -> None:

@@ -85,17 +85,18 @@ class World:
     person: tuple = ()  # body ids of the person's parts
 
     # ---------------------------------------------------------------- robot
-    def set_arm(self, q, qd=None) -> None:
+    def set_arm(self, q, qd=None, motors: bool = True) -> None:
         """Put the arm at ``q`` (rad) with joint velocity ``qd`` (rad/s), kinematically.
 
-        The velocity motors get ``qd`` too, so a physics step carries the arm (and a
-        held object) along at that velocity.
+        With ``motors``, the velocity motors get ``qd`` too, so that a physics step carries
+        the arm along at that velocity.
         """
         qd = [0.0] * 6 if qd is None else [float(v) for v in qd]
         p.resetJointStatesMultiDof(self.robot, self.arm_joints, [[float(v)] for v in q],
                                    [[v] for v in qd], physicsClientId=self.client)
-        p.setJointMotorControlArray(self.robot, self.arm_joints, p.VELOCITY_CONTROL,
-                                    targetVelocities=qd, forces=[500.0] * 6, physicsClientId=self.client)
+        if motors:
+            p.setJointMotorControlArray(self.robot, self.arm_joints, p.VELOCITY_CONTROL,
+                                        targetVelocities=qd, forces=[500.0] * 6, physicsClientId=self.client)
 
     def set_fingers(self, angles) -> None:
         """Put the three proximal finger joints at ``angles`` (rad, 0 = open; scalar or 3)."""
