@@ -48,7 +48,7 @@ def task2_headless(quick: bool) -> list:
         row("sim task2 headless: execution (wall)", wall, reps, unit="s",
             note=f"{steps} control steps of 10 ms, {sim:.1f} s simulated"),
         row("sim task2 headless: one control step (wall)", wall / steps, reps, unit="ms",
-            note="QP + geometry from PyBullet + fcl clearances + physics step"),
+            note="QP + geometry from PyBullet + fcl clearances of every link to every body + physics step"),
         ratio_row("sim task2 headless: simulated / wall time", sim, wall, reps,
                   target=">= 10 x", ok=sim / wall >= 10.0),
     ]
