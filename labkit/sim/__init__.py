@@ -4,12 +4,15 @@
 - :mod:`~labkit.sim.world` — the PyBullet world built from a scene.
 - :mod:`~labkit.sim.executor` — a plan executed step by step in that world: the reach
   phases by the VFI controller, GRASP/PLACE by the fingers (:class:`Executor`).
-- :mod:`~labkit.sim.clearance` — the python-fcl clearance monitor.
+- :mod:`~labkit.sim.grip` — fingers that close until they touch; contacts counted by PyBullet.
+- :mod:`~labkit.sim.clearance` — the python-fcl clearance monitor: every robot link against
+  every body (table, walls, objects, the person), every control step.
 - :mod:`~labkit.sim.record` — the per-control-step log of a run (:class:`Execution`).
 - :mod:`~labkit.sim.run` — :func:`execute_plan` (execute and judge a plan),
   :func:`run_task` (plan, then execute).
-- :mod:`~labkit.sim.camera` — overview and top cameras, GIFs.
-- :mod:`~labkit.sim.files` — ``run.json``, the GIF and the plots of a run (:func:`write_run`).
+- :mod:`~labkit.sim.camera` — overview, top and close-up cameras, GIFs and videos.
+- :mod:`~labkit.sim.files` — ``run.json``, ``trajectory.npz``, the GIF, video and plots of a
+  run (:func:`write_run`).
 - :mod:`~labkit.sim.viz` — the figures (imports matplotlib; not imported here).
 
 What a step *means* to the controller (phases, goals, parameters, the verdict) is the
