@@ -15,8 +15,8 @@ class Params:
     the QP solver of the control loop (:data:`labkit.control.qp.BACKENDS`); ``travel``:
     end-effector height above the table for travel (m); ``tol``: height tolerance of a
     goal (m), ``place_tol`` that of a place (so that a placed object falls less than
-    ``release_gap`` + ``place_tol`` when it is let go); ``angle_tol``: largest tilt of the gripper from straight down at a goal
-    (rad); ``timeout``: longest phase (s); ``stall_time``: a reach phase that makes no
+    ``release_gap`` + ``place_tol`` when it is let go); ``angle_tol``: largest tilt of the
+    gripper from straight down at a goal (rad); ``timeout``: longest phase (s); ``stall_time``: a reach phase that makes no
     progress of ``stall_progress`` (m) towards its goal for this long (s) stops, saying
     what holds it back; ``release_gap``: height of the object's bottom above the table
     when it is released (m); ``wall_margin``: the end effector's safe distance to a wall
@@ -36,12 +36,12 @@ class Params:
     backend: str = "osqp"
     travel: float = 0.20
     tol: float = 0.004
-    place_tol: float = 0.0004
+    place_tol: float = 0.0003
     angle_tol: float = 0.03
     timeout: float = 25.0
     stall_time: float = 2.0
     stall_progress: float = 0.001
-    release_gap: float = 0.0003
+    release_gap: float = 0.0001
     wall_margin: float = 0.09
     person_margin: float = 0.09
     table_margin: float = 0.036
