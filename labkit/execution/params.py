@@ -16,15 +16,16 @@ class Params:
     end-effector height above the table for travel (m); ``tol``: height tolerance of a
     goal (m), ``place_tol`` that of a place (so that a placed object falls less than
     ``release_gap`` + ``place_tol`` when it is let go); ``angle_tol``: largest tilt of the
-    gripper from straight down at a goal (rad); ``timeout``: longest phase (s); ``stall_time``: a reach phase that makes no
-    progress of ``stall_progress`` (m) towards its goal for this long (s) stops, saying
-    what holds it back; ``release_gap``: height of the object's bottom above the table
-    when it is released (m); ``wall_margin``: the end effector's safe distance to a wall
-    (m); ``person_margin``: to the person's front (m); ``table_margin``: its safe height
-    above the table (the open fingertips reach 0.037 m past it); ``finger_speed``: finger
-    joint speed (rad/s); ``grip_tolerance``: the deepest any finger may go into an object
-    (m); ``w_yaw``: weight of the controller's yaw term while grasping; ``yaw_tol``: the
-    hand's largest yaw error (rad) before it descends to grasp.
+    gripper from straight down at a goal (rad); ``timeout``: longest phase (s);
+    ``stall_time``: a reach phase that makes no progress of ``stall_progress`` (m)
+    towards its goal for this long (s) stops, saying what holds it back; ``release_gap``:
+    height of the object's bottom above the table when it is released (m);
+    ``wall_margin``: the end effector's safe distance to a wall (m: the open fingers reach
+    0.063 m off its axis); ``person_margin``: to the person's front (m); ``table_margin``:
+    its safe height above the table (the open fingertips reach 0.037 m past it);
+    ``finger_speed``: finger joint speed (rad/s); ``grip_tolerance``: the deepest any
+    finger may go into an object (m); ``w_yaw``: weight of the controller's yaw term while
+    grasping; ``yaw_tol``: the hand's largest yaw error (rad) before it descends to grasp.
 
     >>> Params().travel, Params(eta=4.0).eta
     (0.2, 4.0)
@@ -42,7 +43,7 @@ class Params:
     stall_time: float = 2.0
     stall_progress: float = 0.001
     release_gap: float = 0.0001
-    wall_margin: float = 0.09
+    wall_margin: float = 0.075
     person_margin: float = 0.09
     table_margin: float = 0.036
     finger_speed: float = 1.0

@@ -262,8 +262,7 @@ class Executor:
             short.append(f"height error {result.task_error:+.3f} m")
         if tilt > 0 or yaw > 0:
             short.append(f"tilted {np.degrees(result.down_error):.0f} deg, turned {np.degrees(yaw):.0f} deg too little")
-        names = [n for n, a in zip(result.names[4:], result.active[4:]) if a]
-        held_by = list(dict.fromkeys(n.split(":")[0] for n in names))
+        held_by = list(dict.fromkeys(_constraint(n) for n, a in zip(result.names[4:], result.active[4:]) if a))
         arm = self.arm
         near = [f"joint {i + 1}" for i in range(arm.n) if np.isfinite(arm.q_min[i])
                 and min(self.q[i] - arm.q_min[i], arm.q_max[i] - self.q[i]) < 0.02]
@@ -400,3 +399,16 @@ def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 
     """Run ``plan`` in ``world`` with a fresh :class:`Executor`; its log (see :meth:`Executor.execute`)."""
     executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups)
     return executor.execute(plan, on_step, raise_on_failure)
+
+
+def _constraint(row: str) -> str:
+    """What a VFI row keeps the hand from, in words: ``"salad"`` for ``"salad:side"``, ``"wrist near
+    back"`` for a control point's row ``"wrist:back"``.
+
+    >>> _constraint("salad:top"), _constraint("table"), _constraint("wrist:back"), _constraint("elbow:pen:side")
+    ('salad', 'table', 'wrist near back', 'elbow near pen')
+    """
+    parts = row.split(":")
+    if parts[-1] in ("side", "top"):
+        parts = parts[:-1]
+    return " near ".join(parts)
