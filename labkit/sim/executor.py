@@ -43,7 +43,7 @@ from labkit.errors import SimulationError
 from labkit.execution import (CONTROL_PERIOD, DisplaceError, Params, RegionBlocked, grip_axis, motion_phases,
                               reach_goal)
 from labkit.execution.bodies import static_parts
-from labkit.planning import GRASP, PLACE
+from labkit.planning import GRASP, INTER, PLACE
 from labkit.robot.jaco import jaco
 from labkit.robot.shapes import FINGER_Q_MAX
 from labkit.sim.camera import closeup_camera, overview_camera, render
@@ -123,8 +123,6 @@ class Executor:
 
     def arrangement(self) -> dict:
         """Object -> location observed in the simulator (``inter`` when held, None when nowhere)."""
-        from labkit.planning import INTER
-
         return {name: INTER if name == self.held else self.scene.locate(T[:3, 3])
                 for name, T in self.object_poses().items()}
 
