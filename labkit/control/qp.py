@@ -1,14 +1,15 @@
-"""The quadratic program of eq. (2) and its two backends, cvxpy (teaching) and OSQP (fast).
+"""The quadratic program of eq. (2) and its three backends: DAQP (the loop), OSQP, cvxpy (teaching).
 
     minimise    |A x + b|^2 + lam |x|^2
     subject to  W x <= w,   lower <= x <= upper
 
-``A``/``b`` stack the task terms (eq. 2 has ``A = J``, ``b = eta x_tilde``). Both
-backends solve the same :class:`QP` and return a :class:`Solution` whose ``status`` is
+``A``/``b`` stack the task terms (eq. 2 has ``A = J``, ``b = eta x_tilde``). Every
+backend solves the same :class:`QP` and returns a :class:`Solution` whose ``status`` is
 ``"optimal"``, ``"infeasible"`` or ``"failed"``; ``x`` is ``None`` unless optimal.
 
-- :class:`CvxpyQP` states the problem once with cvxpy parameters (DPP), so cvxpy
-  compiles it on the first solve only; it is solved by Clarabel (interior point).
+- :class:`DaqpQP` (the default) calls DAQP, a dual active-set solver for small dense
+  QPs: ``H = A^T A + lam I``, the joint box as its simple bounds, a few active-set
+  iterations from scratch each step.
 - :class:`OsqpQP` calls OSQP directly: a fixed sparsity pattern (dense ``W``, identity
   for the box) set up once, then ``update(Px=, q=, Ax=, l=, u=)`` and a warm-started
   solve with ``eps = 1e-6`` and polishing. Before calling OSQP it checks the
@@ -16,11 +17,44 @@ backends solve the same :class:`QP` and return a :class:`Solution` whose ``statu
   by under 1e-3 only, one KKT-verified active-set step: there OSQP's polishing finds no
   active set (and OSQP 1.x prints a line per solve, osqp issue #785). If ADMM does not
   converge (max iterations, rare), that QP is handed to the cvxpy backend.
+- :class:`CvxpyQP` states the problem once with cvxpy parameters (DPP), so cvxpy
+  compiles it on the first solve only; it is solved by Clarabel (interior point).
+
+**Why DAQP.** The QP is tiny and dense (6 variables, 13 rows on the paper's constraint
+set, 40 with the JACO's three control points), so a dense active-set method finds the
+exact optimum in a few iterations where ADMM (OSQP) needs tens and an interior point
+(Clarabel) pays cvxpy's own compilation. Measured on the controller's own QPs (the 300
+states of ``labkit bench``'s control loop; median per solve, H, f and the Python call
+included; each candidate in its own warm loop, the loops interleaved; deviation from
+Clarabel at 1e-10):
+
+=====================================  ==========  ================  =============
+candidate                              median us   max |x - cvxpy|   max violation
+=====================================  ==========  ================  =============
+DAQP 0.11.0, ``daqp.solve``            11.2        9e-08             4e-15
+DAQP 0.11.0, ``Model.update + solve``  10.7        9e-08             5e-15
+quadprog 0.1.14                        19.4        9e-08             1e-16
+ProxSuite 0.8.0, dense, ``update``     110         3e-05             4e-10
+OSQP 1.1.3 (:class:`OsqpQP`)           45.3        9e-08             1e-16
+cvxpy / Clarabel (:class:`CvxpyQP`)    1252        --                0
+=====================================  ==========  ================  =============
+
+On 300 random states (some infeasible) and with the three control points (40 and 48
+rows) the order stays: DAQP 12-14 us, quadprog 20-23, OSQP 76-164, ProxSuite 138-253,
+Clarabel 1.2-1.6 ms; all but ProxSuite agree with Clarabel to 1e-7 and on which QPs
+are infeasible. DAQP is the fastest and as exact as quadprog; it is MIT-licensed plain C
+with no dependency, maintained (0.11.0 is of 2026) and regularises a singular ``H``
+itself (``lam = 0``). quadprog is twice as slow, GPL-licensed and needs a strictly
+positive definite ``H``; ProxSuite (through its ``cmeel`` packaging) is ten times slower
+and looser at the same tolerance. :class:`DaqpQP` calls ``daqp.solve``: DAQP's ``Model``
+reuses its workspace but, with ``H`` and ``W`` new every step, saves under 1 us.
+
 """
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from math import isfinite
 
 import numpy as np
 from scipy.linalg.lapack import dposv
@@ -89,12 +123,14 @@ class Solution:
 
 def _accept(qp: QP, x, detail: str, t0: float) -> Solution:
     """Optimal if ``x`` is finite and feasible to :data:`FEASIBILITY_TOL`; clipped into the box."""
-    if x is None or not np.isfinite(x).all():
-        return Solution(None, "failed", f"{detail}: no finite solution", time.perf_counter() - t0)
-    x = np.minimum(np.maximum(x, qp.lower), qp.upper)
-    worst = (qp.W @ x - qp.w).max() if len(qp.w) else 0.0  # the box holds after clipping
-    if worst > FEASIBILITY_TOL:
-        return Solution(None, "failed", f"{detail}: rows violated by {worst:.2e}", time.perf_counter() - t0)
+    if x is None:
+        return Solution(None, "failed", f"{detail}: no solution", time.perf_counter() - t0)
+    x = np.minimum(np.maximum(x, qp.lower), qp.upper)  # NaN stays NaN
+    # the box holds after clipping; a NaN anywhere makes `worst` NaN (or the sum NaN when m = 0)
+    worst = (qp.W @ x - qp.w).max() if len(qp.w) else 0.0 * x.sum()
+    if not worst <= FEASIBILITY_TOL:
+        reason = f"rows violated by {worst:.2e}" if np.isfinite(worst) else "no finite solution"
+        return Solution(None, "failed", f"{detail}: {reason}", time.perf_counter() - t0)
     return Solution(x, "optimal", detail, time.perf_counter() - t0)
 
 
@@ -155,15 +191,29 @@ class CvxpyQP:
             self.lower.value, self.upper.value = qp.lower, qp.upper
             if self.shape[2]:
                 self.W.value, self.w.value = qp.W, qp.w
-            self.problem.solve(solver=self.solver, **self.options)
+            retried = self._solve()
         except (cp.SolverError, ValueError) as exc:  # ValueError: NaN/inf data
             return Solution(None, "failed", f"cvxpy: {exc}", time.perf_counter() - t0)
         status = self.problem.status
+        detail = f"cvxpy/{self.solver}: {status}" + (" at the solver's default tolerances" if retried else "")
         if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
-            return Solution(None, "infeasible", f"cvxpy/{self.solver}: {status}", time.perf_counter() - t0)
+            return Solution(None, "infeasible", detail, time.perf_counter() - t0)
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            return Solution(None, "failed", f"cvxpy/{self.solver}: {status}", time.perf_counter() - t0)
-        return _accept(qp, self.x.value, f"cvxpy/{self.solver}: {status}", t0)
+            return Solution(None, "failed", detail, time.perf_counter() - t0)
+        return _accept(qp, self.x.value, detail, t0)
+
+    def _solve(self) -> bool:
+        """Solve at this backend's tolerances; if Clarabel gives up there (it does on a few of the
+        controller's QPs at 1e-10), once more at its default 1e-8 (given explicitly: cvxpy keeps
+        a warm solver's previous settings). True when retried."""
+        try:
+            self.problem.solve(solver=self.solver, **self.options)
+            return False
+        except self._cp.SolverError:
+            if self.solver != "CLARABEL":
+                raise
+        self.problem.solve(solver=self.solver, **dict(self.options, tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8))
+        return True
 
 
 class OsqpQP:
@@ -239,7 +289,57 @@ class OsqpQP:
         return _accept(qp, np.array(ext.solution.x), detail, t0)
 
 
-BACKENDS = {"cvxpy": CvxpyQP, "osqp": OsqpQP}
+class DaqpQP:
+    """Eq. (2) on DAQP, a dual active-set solver for small dense QPs (the default backend).
+
+    ``H = A^T A + lam I`` and ``f = A^T b`` (the cost up to a constant, halved), the
+    joint box as DAQP's simple bounds and ``W x <= w`` as its rows, solved from scratch
+    every step (each solve takes a few active-set iterations; DAQP's own time is under
+    1 us, the rest is the Python call). Primal tolerance 1e-9, so that no row is violated
+    by more than that. DAQP exit flags: 1 optimal; -1 infeasible; any other flag
+    (cycling, iteration limit) hands that one QP to the cvxpy backend, as OSQP's stalls
+    do. A NaN in the data is reported as ``"failed"`` by :func:`_accept`.
+    """
+
+    name = "daqp"
+
+    def __init__(self, n: int, k: int, m: int, primal_tol: float = 1e-9, iter_limit: int = 1000):
+        import daqp
+
+        self._daqp, self.shape = daqp.solve, (n, k, m)
+        self._settings = dict(primal_tol=primal_tol, iter_limit=iter_limit)
+        self._upper = np.empty(n + m)  # [upper; w]: the first n entries are DAQP's simple bounds
+        self._lower = np.full(n + m, -1e30)  # [lower; -inf] (DAQP's infinity is 1e30)
+        self._sense = np.zeros(n + m, dtype=np.int32)
+        self._lam, self._lam_eye = 0.0, np.zeros((n, n))
+        self._fallback = None
+
+    def solve(self, qp: QP) -> Solution:
+        """Build H and f, fill the bound vectors and solve."""
+        t0 = time.perf_counter()
+        n, A = self.shape[0], qp.A
+        if qp.lam != self._lam:
+            self._lam, self._lam_eye = qp.lam, qp.lam * np.eye(n)
+        H = A.T @ A
+        H += self._lam_eye
+        upper, lower = self._upper, self._lower
+        upper[:n], upper[n:], lower[:n] = qp.upper, qp.w, qp.lower
+        x, _, flag, info = self._daqp(H, A.T @ qp.b, qp.W, upper, lower, self._sense, **self._settings)
+        if flag == 1:  # DAQP stops only at a point feasible to primal_tol: clip into the box, check finite
+            np.minimum(np.maximum(x, qp.lower, out=x), qp.upper, out=x)
+            if isfinite(sum(x.tolist())):
+                return Solution(x, "optimal", "daqp: optimal", time.perf_counter() - t0)
+            return Solution(None, "failed", "daqp: no finite solution", time.perf_counter() - t0)
+        detail = f"daqp: exit flag {flag} ({info['iterations']} iterations)"
+        if flag == -1:
+            return Solution(None, "infeasible", f"{detail}, infeasible", time.perf_counter() - t0)
+        if self._fallback is None:
+            self._fallback = CvxpyQP(*self.shape)
+        sol = self._fallback.solve(qp)
+        return Solution(sol.x, sol.status, f"{detail}; fallback {sol.detail}", time.perf_counter() - t0)
+
+
+BACKENDS = {"daqp": DaqpQP, "osqp": OsqpQP, "cvxpy": CvxpyQP}
 
 
 def make_backend(name: str, n: int, k: int, m: int):

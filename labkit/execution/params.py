@@ -25,7 +25,14 @@ class Params:
     its safe height above the table (the open fingertips reach 0.037 m past it);
     ``finger_speed``: finger joint speed (rad/s); ``grip_tolerance``: the deepest any
     finger may go into an object (m); ``w_yaw``: weight of the controller's yaw term while
-    grasping; ``yaw_tol``: the hand's largest yaw error (rad) before it descends to grasp.
+    grasping; ``yaw_tol``: the hand's largest yaw error (rad) before it descends to grasp;
+    ``points``: the arm's control points (:data:`labkit.robot.jaco.CONTROL_POINTS`, by name)
+    the controller keeps clear of every keep-out plane and cylinder besides the end
+    effector. The hand's point is left out: with the gripper pointing down, the hand body
+    lies above the end effector within 4.6 cm of its axis, inside the margins the end
+    effector keeps already (walls and the person 7.5 and 9 cm, each cylinder grown by the
+    open fingers' 6.3 cm), and the hand's sphere on top of those margins would keep the
+    hand from setting an object down beside another.
 
     >>> Params().travel, Params(eta=4.0).eta
     (0.2, 4.0)
@@ -34,7 +41,7 @@ class Params:
     eta: float = 2.0
     lam: float = 0.005
     d_safe: float = 0.01
-    backend: str = "osqp"
+    backend: str = "daqp"
     travel: float = 0.20
     tol: float = 0.004
     place_tol: float = 0.0003
@@ -50,3 +57,4 @@ class Params:
     grip_tolerance: float = 0.001
     w_yaw: float = 1.0
     yaw_tol: float = 0.03
+    points: tuple = ("elbow", "wrist")

@@ -2,7 +2,8 @@
 
 Each plan step (:attr:`labkit.planning.Plan.steps`) runs as its phases
 (:func:`labkit.execution.motion_phases`): a *reach* phase is the VFI controller of
-eq. (2) driving the end effector to the goal of :func:`labkit.execution.reach_goal`,
+eq. (2) (the JACO's elbow and wrist kept clear too: ``Params.points``) driving the end
+effector to the goal of :func:`labkit.execution.reach_goal`,
 built from the object poses read from PyBullet at every control step (and rebuilt as
 soon as any of them has moved by 0.5 mm, so a moved object is avoided and a displaced
 object to be grasped is followed); a *close* or *open* phase moves the fingers.
@@ -86,7 +87,8 @@ class Executor:
         self.world, self.scene, self.params, self.displace = world, scene, params, displace
         self.arm = jaco(base=scene.robot.pose())
         self.controller = Controller(self.arm, eta=params.eta, lam=params.lam, d_safe=params.d_safe,
-                                     backend=params.backend, w_yaw=params.w_yaw)
+                                     backend=params.backend, w_yaw=params.w_yaw,
+                                     points=[c for c in self.arm.points if c.name in params.points])
         self.q = np.array(home_configuration(scene) if q0 is None else q0, dtype=float)
         self.held, self.grasp_pose, self.offset = None, None, 0.0  # offset: EE z - held object's bottom z
         self.grip = None          # the object being grasped, carried or placed (grip pairs of the monitor)
