@@ -45,7 +45,18 @@ cost also holds ``w_down |J_e q_dot + eta e|^2``, where ``e = a - (0, 0, -1)`` i
 error of the tool z axis ``a`` from pointing straight down and ``J_e = -[a]_x J_w``.
 The paper's task only fixes the height; a gripper that reaches the height tilted or
 sideways cannot close around an object standing on the table, nor set one down upright.
-The yaw about the vertical stays free. Turn it off for the planar arm.
+The yaw about the vertical stays free, unless the goal asks to grasp (the next term). Turn it off
+for the planar arm.
+
+**Departure from the paper (a grasp across the narrow side):** a goal with a
+``grip_axis`` ``u`` (a horizontal unit vector) adds ``w_yaw |J_y q_dot + eta e_y|^2`` to
+the cost, with ``e_y = x . (z_w x u)`` the sine of the hand's yaw error -- ``x`` the
+tool's x axis, along which the three fingers close (the thumb opposite the other two),
+``z_w`` the world's vertical -- and ``J_y = (x x (z_w x u))^T J_w`` its Jacobian
+(``x_dot = w x x``). It turns the hand about the vertical until its fingers close along
+``u`` (either sign), so that they close across the object's narrower side; like the
+gripper-down term it is a cost, not a constraint. Goals without ``grip_axis`` leave the
+yaw free, as in the paper.
 
 **Departure from the paper (a local controller near its joint limits):** the cost also
 holds a joint-limit repulsion ``w_limit s_i^2 (q_dot_i - k_limit band s_i sign_i)^2`` for
@@ -102,13 +113,15 @@ class Goal:
     ``region`` is the target box (its lateral planes become keep-in rows); ``height`` the
     target end-effector height (default: the region's centre z); ``keep_out`` the planes
     the end effector must stay on the positive side of; ``cylinders`` one semi-infinite
-    cylinder per non-manipulated object.
+    cylinder per non-manipulated object; ``grip_axis`` the horizontal direction the
+    fingers must close along (the yaw term of the module docstring; ``None``: yaw free).
     """
 
     region: Region
     height: float | None = None
     keep_out: tuple = ()
     cylinders: tuple = ()
+    grip_axis: np.ndarray | None = None
 
     def __post_init__(self):
         if not isinstance(self.region, Region):
@@ -122,6 +135,13 @@ class Goal:
         for cyl in self.cylinders:
             if not isinstance(cyl, Cylinder):
                 raise ControlError(f"Goal.cylinders holds a {type(cyl).__name__}, expected Cylinder")
+        if self.grip_axis is not None:  # the yaw term (module docstring): a horizontal unit vector
+            u = np.asarray(self.grip_axis, dtype=float).reshape(-1)
+            if u.shape != (3,) or not np.isfinite(u).all() or np.hypot(u[0], u[1]) < 1e-9:
+                raise ControlError(f"Goal.grip_axis must be 3 finite numbers with a horizontal part, got {self.grip_axis!r}")
+            u = np.array([u[0], u[1], 0.0]) / np.hypot(u[0], u[1])
+            u.setflags(write=False)
+            object.__setattr__(self, "grip_axis", u)
 
     def row_names(self, points=()) -> tuple:
         """Names of the VFI rows in order: region faces, keep-out planes, cylinder sides, tops;
@@ -200,6 +220,7 @@ class Controller:
     max_approach : float — largest approach speed a violated region row demands (m/s).
     w_limit, limit_band, k_limit : float — joint-limit repulsion (see the module docstring):
         weight (default 10, 0 turns it off), band width (rad, default 0.35) and gain (1/s, default 1).
+    w_yaw : float — weight of the yaw term of goals with a ``grip_axis`` (module docstring).
     points : sequence of :class:`~labkit.robot.dh.ControlPoint` — points on the links kept clear
         as well (module docstring); default none, the paper's end effector only; ``arm.points``
         is the arm's documented set.
@@ -224,7 +245,8 @@ class Controller:
     def __init__(self, arm, eta: float = 2.0, lam: float = 0.01, d_safe: float = 0.02, *,
                  backend: str = "daqp", point_down: bool = True, w_down: float = 1.0,
                  eta_joint: float | None = None, max_approach: float = 0.15,
-                 w_limit: float = 10.0, limit_band: float = 0.35, k_limit: float = 1.0, points=()):
+                 w_limit: float = 10.0, limit_band: float = 0.35, k_limit: float = 1.0, points=(),
+                 w_yaw: float = 1.0):
         if not (eta > 0 and lam >= 0 and d_safe >= 0 and max_approach > 0 and w_down >= 0
                 and w_limit >= 0 and limit_band > 0 and k_limit >= 0):
             raise ControlError(f"need eta > 0, lam >= 0, d_safe >= 0, max_approach > 0, w_down >= 0, "
@@ -234,6 +256,7 @@ class Controller:
         self.arm, self.eta, self.lam, self.d_safe = arm, float(eta), float(lam), float(d_safe)
         self.backend, self.point_down, self.w_down = backend, bool(point_down), float(w_down)
         self._sqrt_w_down = float(np.sqrt(self.w_down))
+        self._sqrt_w_yaw = float(np.sqrt(max(float(w_yaw), 0.0)))
         self.eta_joint = self.eta if eta_joint is None else float(eta_joint)
         self.max_approach = float(max_approach)
         self.w_limit, self.limit_band, self.k_limit = float(w_limit), float(limit_band), float(k_limit)
@@ -306,6 +329,9 @@ class Controller:
         for i, j, lo_edge, hi_edge in self._bands:
             if ql[j] < lo_edge or ql[j] > hi_edge:
                 self._limit_row(i, j, ql[j], lo_edge, hi_edge, A, b)
+        if goal.grip_axis is not None:  # the yaw term (module docstring), one more cost row
+            row, value, _ = yaw_row(*self._kin.pose_jacobian(ql), goal.grip_axis, self._sqrt_w_yaw, self.eta)
+            A, b = np.vstack([A, row]), np.append(b, value)
         lower, upper = self._box(ql)
         position = Ph[0, :3].copy()
         x_tilde, down = position.item(2) - goal.height, acos(min(1.0, max(-1.0, -Ph.item(-2))))
@@ -353,6 +379,23 @@ class Controller:
             status = "infeasible-safe-stop" if sol.status == "infeasible" else "solver-failed"
         seconds += sol.seconds
         return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._names, on, qp, seconds, (self._rows, gap))
+
+
+def yaw_row(pose, jac, grip_axis, weight: float = 1.0, eta: float = 1.0) -> tuple:
+    """The yaw term's cost row ``(weight J_y, weight eta e_y)`` and the error ``e_y`` (module
+    docstring): ``e_y`` is the sine of the angle about the vertical between the tool's x
+    axis and ``grip_axis`` (either sign of it); ``jac`` the geometric Jacobian (6, n).
+
+    >>> J = np.zeros((6, 1)); J[5, 0] = 1.0          # one joint turning about the vertical
+    >>> row, value, e = yaw_row(np.eye(4), J, [1.0, 1.0, 0.0])
+    >>> round(e, 6), row.round(6).tolist()          # 45 deg off; turning +z reduces the error
+    (-0.707107, [0.707107])
+    """
+    u = np.asarray(grip_axis, dtype=float)
+    v = np.array([-u[1], u[0], 0.0]) / np.hypot(u[0], u[1])  # z_w x u
+    x = np.asarray(pose, dtype=float)[:3, 0]
+    e = float(x @ v)
+    return weight * (np.cross(x, v) @ jac[3:]), weight * eta * e, e
 
 
 def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float = 0.01, until=None):

@@ -107,6 +107,12 @@ def finger_frame(k: int) -> np.ndarray:
     return _pose(_rz(phi), (FINGER_RADIUS * np.cos(phi), FINGER_RADIUS * np.sin(phi), FINGER_BASE_Z))
 
 
+def finger_pose(k: int, q: float) -> np.ndarray:
+    """Pose of finger k's link in DH frame 6 at proximal joint angle ``q`` (rad; the joint
+    turns about the link's -y axis, so a growing ``q`` closes the finger)."""
+    return finger_frame(k) @ _pose(_ry(-q))
+
+
 def finger_points(q: float) -> np.ndarray:
     """Base, knuckle and tip of a finger at joint angle ``q`` in its joint frame (3, 3)."""
     a1 = FINGER_OPEN_TILT - q
@@ -158,6 +164,23 @@ def link_shapes() -> list[Shape]:
 GRIPPER_RADIUS = FINGER_RADIUS + float(finger_points(0.0)[:, 0].max()) + FINGER_THICK / 2
 #: How far the open fingertips reach past the end-effector point along the approach axis (m).
 FINGERTIP_DEPTH = float(finger_points(0.0)[2, 2] + FINGER_BASE_Z + FINGER_THICK / 2)
+#: How far the open fingers' knuckles are before the end-effector point along the approach
+#: axis (m): the open hand is widest from there to the tips, so an object whose top is
+#: beyond the knuckles fits between the open fingers.
+KNUCKLE_HEIGHT = -float(finger_points(0.0)[1, 2] + FINGER_BASE_Z)
+
+
+def _open_hand_width() -> float:
+    """Widest box side (m) that fits centred between the open fingers at the knuckles."""
+    inner = FINGER_RADIUS + float(finger_points(0.0)[1, 0]) - FINGER_THICK / 2  # a knuckle's inner face, off-axis
+    half = min(inner * abs(np.cos(phi)) - FINGER_WIDTH / 2 * abs(np.sin(phi)) for phi in FINGER_PHI)
+    return 2.0 * half
+
+
+#: The widest side (m) of a box the open hand fits around, across its closing axis (the
+#: thumb opposite the two fingers), with the box centred: a graspable object's narrower
+#: side must be narrower than this.
+OPEN_HAND_WIDTH = _open_hand_width()
 
 
 def fingertip_reach(q: float) -> float:

@@ -44,7 +44,7 @@ class Run:
 
 
 def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame_every: int = 0,
-                 frame_size=(320, 240), q0=None, progress=None, on_step=None) -> Run:
+                 frame_size=(320, 240), q0=None, progress=None, on_step=None, closeups: bool = False) -> Run:
     """Execute ``plan`` on the simulated JACO in ``scene`` and judge it from the simulator.
 
     Parameters
@@ -67,6 +67,8 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
     on_step : callable, optional
         called as ``on_step(k, n)`` when step ``k`` of the plan's ``n`` has finished
         (e.g. to say "executing step k + 1 of n" in a widget).
+    closeups : bool
+        render the hand from nearby at every grasp (``run.execution.closeups``).
 
     Returns
     -------
@@ -81,7 +83,7 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
     world = build_world(scene, plan.initial_arrangement)
     t_exec = time.perf_counter()
     try:
-        executor = Executor(world, params, q0, frame_every, frame_size, displace)
+        executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups)
         observed = [executor.arrangement()]
         done = iter(range(1, len(plan) + 1))
 
@@ -99,8 +101,12 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
     exec_wall = time.perf_counter() - t_exec
     observed += [s.observed for s in ex.steps]
     limits = limit_report(jaco(), ex.q, ex.qd)
+    by_link = {n: _finite(v) for n, v in ex.min_by_link.items()}
+    by_body = {n: _finite(v) for n, v in ex.min_by_body.items()}
     verdict = judge(plan, scene, observed, completed=ex.error is None and len(ex.steps) == len(plan),
-                    min_clearance=_finite(ex.min_clearance), limits_ok=limits["limits_ok"], error=ex.error)
+                    min_clearance=_finite(ex.min_clearance), limits_ok=limits["limits_ok"], error=ex.error,
+                    max_penetration=ex.max_penetration, penetration_tol=params.grip_tolerance,
+                    moved_by_hand=executor.moved_by_hand, clearance_at=_closest(ex))
     report = {
         "task": plan.task.name,
         "formula": str(plan.task.formula),
@@ -116,8 +122,14 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
         "final_arrangement": verdict.final,
         "planned_final_arrangement": verdict.planned_final,
         "arrangement_matches": verdict.arrangement_matches,
+        "moved_by_plan": list(verdict.moved),
+        "moved_by_hand": list(verdict.moved_by_hand),
         "min_clearance_m": verdict.min_clearance,
-        "min_clearance_by_obstacle_m": {n: _finite(v) for n, v in zip(ex.clearance_names, _col_min(ex.clearance))},
+        "min_clearance_at": verdict.clearance_at,
+        "min_clearance_by_link_m": {n: v for n, v in by_link.items() if v is not None},
+        "min_clearance_by_obstacle_m": {n: v for n, v in by_body.items() if v is not None},
+        "max_penetration_m": ex.max_penetration,
+        "grip_tolerance_m": params.grip_tolerance,
         **limits,
         "steps": [s.to_json() for s in ex.steps],
         "plan": plan.narration()[1:],
@@ -135,7 +147,7 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
 
 def run_task(scene=None, task: str = "task2", *, params: Params = Params(), displace=None, frame_every: int = 0,
              frame_size=(320, 240), progress=None, on_step=None, max_nodes: int | None = None,
-             timeout: float | None = None) -> Run:
+             timeout: float | None = None, closeups: bool = False) -> Run:
     """Plan ``task`` in ``scene`` (:func:`~labkit.planning.plan_task`), then :func:`execute_plan`.
 
     ``task`` is a task name of the scene, a co-safe formula over ``obj@label``, or a
@@ -159,7 +171,7 @@ def run_task(scene=None, task: str = "task2", *, params: Params = Params(), disp
     if not result.found:
         raise LabkitError(f"task {result.task.name!r} has no plan in scene {scene.name!r}: {result.reason}")
     run = execute_plan(scene, result.plan, params=params, displace=displace, frame_every=frame_every,
-                       frame_size=frame_size, progress=progress, on_step=on_step)
+                       frame_size=frame_size, progress=progress, on_step=on_step, closeups=closeups)
     run.report["wall_seconds"] = time.perf_counter() - t0
     return Run(run.report, run.execution, run.plan, run.scene, run.verdict, result)
 
@@ -169,5 +181,10 @@ def _finite(x) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-def _col_min(a: np.ndarray) -> np.ndarray:
-    return a.min(axis=0) if len(a) else np.full(a.shape[1], np.inf)
+def _closest(ex) -> str | None:
+    """Which link group came closest to which body (text), from the per-step log; None if nothing was measured."""
+    if not len(ex.t) or not np.isfinite(ex.min_clearance):
+        return None
+    group = min(ex.min_by_link, key=ex.min_by_link.get)
+    body = min(ex.min_by_body, key=ex.min_by_body.get)
+    return f"{group.replace('_', ' ')} to {body}"
