@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from labkit.planning import letter_function
+from labkit.execution.observe import observed_word
 
 
 @dataclass(frozen=True)
@@ -79,16 +79,21 @@ class Verdict:
 
 def judge(plan, scene, observed, *, completed: bool, min_clearance=None, limits_ok: bool = True,
           error: str | None = None, max_penetration: float = 0.0, penetration_tol: float = 1e-3,
-          moved_by_hand=(), clearance_at: str | None = None) -> Verdict:
+          moved_by_hand=(), clearance_at: str | None = None, replans=()) -> Verdict:
     """Judge a run of ``plan`` in ``scene`` from the ``observed`` arrangements.
 
     Parameters
     ----------
     observed : list of dict
         object -> location (``inter`` when held, ``None`` when in no region) at the start
-        of the run, then at the end of every executed step.
+        of the run, then at the end of every executed step (and, around every event, the
+        state just before and just after it: :mod:`labkit.execution.observe`).
     completed : bool
-        every step of the plan finished.
+        every step of the plan (of the last replan, if any) finished.
+    replans : sequence of Plan
+        the plans searched mid-run after events, in order: the objects where they should be
+        are judged against the last one, and the objects moved by the plan are those any
+        of them moves.
     min_clearance : float or None
         smallest clearance of the run (m), reached at ``clearance_at`` (text).
     max_penetration, penetration_tol : float
@@ -96,14 +101,13 @@ def judge(plan, scene, observed, *, completed: bool, min_clearance=None, limits_
     moved_by_hand : iterable of str
         objects a person displaced during the run.
     """
-    objects = scene.object_names
-    letter = letter_function(plan.task.aps, objects, scene.label_map)
-    word = tuple(letter(tuple(a.get(o) for o in objects)) for a in observed)
+    word = observed_word(plan.task, scene, observed)
     dfa = plan.task.dfa
     final = dict(observed[-1]) if observed else plan.initial_arrangement
-    moved = tuple(dict.fromkeys(step.target for step in plan.steps if step.target))
+    plans = (plan, *replans)
+    moved = tuple(dict.fromkeys(step.target for p in plans for step in p.steps if step.target))
     return Verdict(bool(completed), word, tuple(dfa.run(word)), bool(completed and dfa.accepts(word)), final,
-                   plan.final_arrangement, min_clearance, bool(limits_ok), error, float(max_penetration),
+                   plans[-1].final_arrangement, min_clearance, bool(limits_ok), error, float(max_penetration),
                    float(penetration_tol), moved, tuple(dict.fromkeys(moved_by_hand)), clearance_at)
 
 

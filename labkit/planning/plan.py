@@ -26,7 +26,7 @@ from types import MappingProxyType
 
 from labkit.errors import LabkitError
 from labkit.ltl import to_dfa
-from labkit.planning.abstraction import GRASP, HOLD, MOVE, PLACE, Node, abstraction_size
+from labkit.planning.abstraction import GRASP, HOLD, MOVE, PLACE, Node, abstraction_size, is_valid
 from labkit.planning.product import (HEURISTIC_NAMES, Product, ProductTooLarge, explicit_product,
                                      explicit_search)
 from labkit.planning.scene import load_scene
@@ -274,7 +274,7 @@ NODE_BYTES = {"onthefly": 400, "explicit": 2000}
 def _plan_from(path, product, cost_kind: str, task: Task) -> Plan:
     nodes = tuple(v for v, _ in path)
     letters = tuple(product.letter(v) for v in nodes)
-    run = (product.dfa.initial,) + tuple(z for _, z in path)
+    run = (product.dfa.initial if product.start is None else product.start[1],) + tuple(z for _, z in path)
     cost = sum(product.edge_cost(u, w) for u, w in zip(nodes, nodes[1:]))
     return Plan(nodes, run, letters, product.scene.object_names, cost, cost_kind, task)
 
@@ -313,8 +313,28 @@ def _never(task: Task, scene) -> str:
     return "the formula is unsatisfiable over the scene's physically possible letters"
 
 
+def _check_start(scene, dfa, start, method: str) -> None:
+    """Refuse a replanning start that is not a valid node of ``scene`` with a DFA state."""
+    if method != "onthefly":
+        raise LabkitError("a plan from a given start node is searched on the fly (method 'onthefly')")
+    try:
+        v, z = start
+        action, ee, held, arrangement = v
+        placed = [(o, loc) for o, loc in zip(scene.object_names, arrangement) if loc is not None]
+        valid = len(arrangement) == len(scene.object_names) and is_valid(
+            Node(action, ee, held, tuple(loc for _, loc in placed)), [o for o, _ in placed], scene.location_names)
+    except (TypeError, ValueError):
+        valid, v, z = False, start, None
+    if not valid:
+        raise LabkitError(f"start {start!r}: not a valid abstraction node of scene {scene.name!r} "
+                          f"with a DFA state")
+    if not (isinstance(z, int) and 0 <= z < dfa.n_states):
+        raise LabkitError(f"start DFA state {z!r}: the task's DFA has states 0 to {dfa.n_states - 1}")
+
+
 def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: str = "unit",
-              heuristic: str = "dfa", max_nodes: int | None = None, timeout: float | None = None) -> PlanResult:
+              heuristic: str = "dfa", max_nodes: int | None = None, timeout: float | None = None,
+              start=None) -> PlanResult:
     """Plan ``task`` in ``scene``: the shortest accepting path of P = R × A_φ (§3.2).
 
     Parameters
@@ -338,6 +358,12 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
         bound (|V_R| in closed form times the DFA states) exceeds it.
     timeout : float, optional
         wall-clock budget (s) of the search.
+    start : (Node, int), optional
+        replan: search from abstraction node ``v`` (in ``scene``'s object order) with the
+        DFA in state ``z`` before ``v``'s letter is read, as z0 is before v0's:
+        p0 = (v, δ(z, Π(L(v)))). The plan's ``nodes`` then begin with ``v`` and its
+        ``dfa_run`` with ``z``. An object at ``None`` in ``v``'s arrangement stands in no
+        region: no plan grasps it and its propositions stay false. On the fly only.
 
     A task that no physically possible word satisfies — a contradiction, or more objects at
     a label at once than it has locations — gets "no plan" before any search. Past a budget,
@@ -369,7 +395,9 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
     deadline = None if timeout is None else t0 + timeout
     task = task_of(scene, task)
     dfa = task.dfa
-    product = Product(scene, dfa, cost, prune_sinks=(method == "onthefly"))
+    if start is not None:
+        _check_start(scene, dfa, start, method)
+    product = Product(scene, dfa, cost, prune_sinks=(method == "onthefly"), start=start)
     common = dict(task=task, method=method, cost_kind=cost,
                   heuristic=heuristic if method == "onthefly" else "none",
                   labels=MappingProxyType(scene.label_map))
@@ -401,7 +429,8 @@ def plan_task(scene=None, task: str = "task1", method: str = "onthefly", cost: s
                           expanded=expanded, seconds=seconds, budget=kind, bound=bound, **common)
 
     if dfa.distance_to_accepting()[p0[1]] == math.inf:   # no search can help
-        reason = f"{_never(task, scene)}; no accepting DFA state is reachable from the start (DFA state {p0[1]})"
+        why = _never(task, scene) if start is None else "what has happened so far rules the task out"
+        reason = f"{why}; no accepting DFA state is reachable from the start (DFA state {p0[1]})"
         return PlanResult(False, None, reason, abstraction_nodes=1, product_nodes=1, expanded=0,
                           seconds=time.perf_counter() - t0, reachable_dfa_states=(p0[1],),
                           heuristic_used=None, **common)

@@ -44,12 +44,16 @@ class Product:
     cost : {"unit", "metric"}
     prune_sinks : bool
         drop successors whose DFA state is a non-accepting sink.
+    start : (Node, int), optional
+        the abstraction node to search from and the DFA state before its letter is read
+        (default: v0 and z0); a replan starts from the node observed mid-run.
     """
 
     scene: object
     dfa: object
     cost: str = "unit"
     prune_sinks: bool = True
+    start: tuple | None = None
     _objects: tuple = field(init=False, repr=False)
     _adjacency: dict = field(init=False, repr=False)
     _letter: object = field(init=False, repr=False)
@@ -78,9 +82,9 @@ class Product:
         return self._letter(v.arrangement)
 
     def initial(self):
-        """p0 = (v0, δ(z0, Π(L(v0))))."""
-        v0 = initial_node(self.scene)
-        return (v0, self.dfa.step(self.dfa.initial, self.letter(v0)))
+        """p0 = (v0, δ(z0, Π(L(v0)))), or (v, δ(z, Π(L(v)))) from ``start = (v, z)``."""
+        v0, z0 = self.start if self.start is not None else (initial_node(self.scene), self.dfa.initial)
+        return (v0, self.dfa.step(z0, self.letter(v0)))
 
     def is_accepting(self, p) -> bool:
         """True iff the DFA state of ``p`` is accepting."""
@@ -253,9 +257,12 @@ def relaxed_distances(product: Product, max_states: int | None = None, occupancy
         obj, _, lab = ap.partition("@")
         own.setdefault(obj, set()).add(lab)
     named = set().union(*own.values()) if own else set()
-    start = dict(zip(scene.object_names, scene.arrangement0))
+    v0, z0 = product.initial()
+    start = dict(zip(scene.object_names, v0.arrangement))
     objs, options = [], []
     for o in scene.object_names:
+        if start[o] is None:       # in no region (a replan's start): never moved, its propositions stay false
+            continue
         first = labels.get(start[o])
         extra = {first} if occupancy and first in named else set()
         if o in own or extra:
@@ -306,8 +313,7 @@ def relaxed_distances(product: Product, max_states: int | None = None, occupancy
             out.append(1 if o == held else opts.index(lab) + 2 if lab in opts else 0)
         return tuple(out)
 
-    v0, z0 = product.initial()
-    first = (image(v0.arrangement, None), z0)
+    first = (image(v0.arrangement, v0.held), z0)
     ids = {first: 0}
     order = [first]
     wait_pred: list = [[]]

@@ -11,7 +11,9 @@ the abstraction's edge rules (this module shares no code with ``abstraction.py``
 * one object per location; MOVE travels with an empty gripper, HOLD with an object;
 * every node's declared gripper content and arrangement equal the replayed world
   (an object in the gripper is declared at ``inter``); the first node is the scene's
-  initial arrangement with an empty gripper.
+  initial arrangement with an empty gripper (MOVE) — or, for a plan that starts mid-run
+  with an object in the hand (a replan), the object the initial arrangement puts at
+  ``inter`` in the gripper (HOLD); an object it puts at ``None`` (in no region) never moves.
 
 Examples
 --------
@@ -44,7 +46,8 @@ def replay(scene, nodes) -> list:
     places = set(scene.location_names) | {INTER}
     objects = set(scene.object_names)
     world = dict(scene.initial)          # object -> location, or INTER while in the gripper
-    gripper = None
+    in_hand = [o for o, loc in world.items() if loc == INTER]
+    gripper = in_hand[0] if len(in_hand) == 1 else None
     ee = None
     for k, node in enumerate(nodes):
         action, at, held, arr = (node.action, node.ee, node.held, node.arrangement) \
@@ -55,8 +58,12 @@ def replay(scene, nodes) -> list:
             errors.append(f"{where}: unknown location {at!r}")
             break
         if k == 0:
-            if action != "MOVE" or held is not None:
+            if len(in_hand) > 1:
+                errors.append(f"{where}: the start has {', '.join(in_hand)} all in the gripper")
+            elif gripper is None and (action != "MOVE" or held is not None):
                 errors.append(f"{where}: a plan starts with an empty gripper (MOVE)")
+            elif gripper is not None and action != "HOLD":
+                errors.append(f"{where}: a plan that starts with {gripper} in the gripper starts with a HOLD")
         elif action == "GRASP":
             if gripper is not None:
                 errors.append(f"{where}: gripper already holds {gripper}")
@@ -97,7 +104,7 @@ def replay(scene, nodes) -> list:
             diff = sorted(o for o in objects if declared.get(o) != world.get(o))
             errors.append(f"{where}: declared arrangement differs from the replay for {', '.join(diff)}"
                           " (only the gripper moves objects)")
-        used = [loc for loc in world.values() if loc != INTER]
+        used = [loc for loc in world.values() if loc not in (INTER, None)]
         if len(set(used)) != len(used):
             errors.append(f"{where}: two objects in one location")
         if errors:

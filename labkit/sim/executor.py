@@ -22,6 +22,17 @@ grasp pose in the hand every control step (no friction grasp is simulated, and n
 sags or slips). Placing: the object is let go at rest, at most ``release_gap`` +
 ``place_tol`` above the table, with its mass back, and the fingers open.
 
+Noticing and replanning (beyond the paper, :mod:`labkit.execution.observe`): every
+control step the abstract state is read from the simulator (the location of every
+object, ``inter`` for the one in the hand) and compared with what the plan expects; a
+difference the plan did not make is an :class:`~labkit.execution.Event`. With an empty
+hand the robot stops the current step at once (safe anywhere: it carries nothing);
+carrying an object it finishes the step (the hand never lets go mid-air), unless the
+step became impossible (its place region taken), when it stops with the object kept.
+It then plans again (:func:`labkit.planning.plan_task` with ``start``) from the observed
+node and the DFA state of the letters observed so far, and goes on with the new plan; a
+task that has become impossible ends the run with the planner's reason.
+
 Integration: every control period (10 ms, Kinova's 100 Hz) the QP's joint velocity is
 integrated exactly (``q += q_dot * dt``) and written into PyBullet with
 ``resetJointState`` (position and velocity), while velocity motors carry the same
@@ -33,6 +44,8 @@ monitor (:mod:`labkit.sim.clearance`) measures every robot link against every bo
 """
 from __future__ import annotations
 
+import time
+from dataclasses import replace
 from math import asin
 
 import numpy as np
@@ -40,11 +53,11 @@ import pybullet as p
 
 from labkit.control import Controller
 from labkit.control.controller import yaw_row
-from labkit.errors import SimulationError
-from labkit.execution import (CONTROL_PERIOD, DisplaceError, Params, RegionBlocked, grip_axis, motion_phases,
-                              reach_goal)
+from labkit.errors import LabkitError, SimulationError
+from labkit.execution import (CONTROL_PERIOD, DisplaceError, Params, RegionBlocked, Replan, changes, dfa_state,
+                              grip_axis, motion_phases, observed_word, reach_goal, replan_start, start_location)
 from labkit.execution.bodies import static_parts
-from labkit.planning import GRASP, INTER, PLACE
+from labkit.planning import GRASP, INTER, PLACE, plan_task
 from labkit.robot.jaco import jaco
 from labkit.robot.shapes import FINGER_Q_MAX
 from labkit.sim.camera import closeup_camera, overview_camera, render
@@ -57,6 +70,10 @@ from labkit.sim.world import TIME_STEP, home_configuration, pose_matrices
 GOAL_RESOLUTION = 5e-4
 #: Metres of progress a radian of the gripper's tilt or yaw counts for (the hand is ~10 cm).
 ANGLE_SCALE = 0.1
+
+
+class Interrupted(Exception):
+    """A plan step stopped because an event was noticed (internal: the executor replans)."""
 
 
 class Executor:
@@ -79,12 +96,22 @@ class Executor:
         at every grasp, once the fingers have closed, render the hand from nearby
         (:func:`~labkit.sim.camera.closeup_camera`, ``frame_size``) into
         :attr:`Execution.closeups <labkit.sim.record.Execution>`.
+    moves : sequence of Move
+        put objects into other regions at given control steps (a person changing the task's state).
+    replan : bool
+        notice events and plan again (the default); ``False`` runs the plan as the paper
+        does, once, whatever happens.
+    planner : dict, optional
+        budgets of every replan (``max_nodes``, ``timeout`` of :func:`~labkit.planning.plan_task`).
     """
 
     def __init__(self, world, params: Params = Params(), q0=None, frame_every: int = 0,
-                 frame_size=(320, 240), displace=None, closeups: bool = False):
+                 frame_size=(320, 240), displace=None, closeups: bool = False, moves=(), replan: bool = True,
+                 planner=None):
         scene = world.scene
         self.world, self.scene, self.params, self.displace = world, scene, params, displace
+        self.moves, self.replanning, self.planner = tuple(moves), bool(replan), dict(planner or {})
+        self.events, self.pending, self.replans, self.plans = [], [], [], []
         self.arm = jaco(base=scene.robot.pose())
         self.controller = Controller(self.arm, eta=params.eta, lam=params.lam, d_safe=params.d_safe,
                                      backend=params.backend, w_yaw=params.w_yaw,
@@ -110,6 +137,9 @@ class Executor:
         world.set_arm(self.q)
         world.set_fingers(self.fingers)
         self._read_objects()
+        self.expected = self.arrangement()   # what the plan implies now (the robot's own changes applied)
+        self.trace = [dict(self.expected)]   # the arrangements observed: start, events, step ends
+        self.completed = False
 
     # ------------------------------------------------------------ reading the simulator
     def _read_objects(self) -> None:
@@ -124,9 +154,10 @@ class Executor:
         return {name: self.world.object_pose(name) for name in self.world.bodies}
 
     def arrangement(self) -> dict:
-        """Object -> location observed in the simulator (``inter`` when held, None when nowhere)."""
+        """Object -> location observed in the simulator (``inter`` when held, None when nowhere),
+        from the poses read this control step."""
         return {name: INTER if name == self.held else self.scene.locate(T[:3, 3])
-                for name, T in self.object_poses().items()}
+                for name, T in self.poses.items()}
 
     def link_poses(self) -> np.ndarray:
         """World poses (k, 4, 4) of the monitor's links, read from PyBullet (the hand's position
@@ -140,8 +171,14 @@ class Executor:
     def tick(self, qd, index: int, support=False) -> None:
         """Integrate ``qd`` for one period, step the physics, measure clearances, log."""
         world, d = self.world, self.displace
+        by = []
         if d is not None and self.k == d.step:
             self._displace(d)
+            by.append(f"--displace {d.text()}")
+        for m in self.moves:
+            if m.step == self.k:
+                self._move(m)
+                by.append(f"--move {m.text()}")
         world.set_arm(self.q, qd)
         if np.any(self.fingers != self._fingers_set):
             world.set_fingers(self.fingers)
@@ -154,6 +191,7 @@ class Executor:
         if self.held is not None:
             self._carry(*self._hand_state)
         self._read_objects()
+        self._notice(by)
         measure = self.monitor.measure(links, self.poses, held=self.held, grip=self.grip,
                                        support=support and self.held is not None)
         self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, links[self._hand][:3, 3], self.fingers,
@@ -162,29 +200,53 @@ class Executor:
             self.recorder.frame()
         self.k += 1
 
+    def _notice(self, by) -> None:
+        """Compare the abstract state read now with the expected one; log every difference as an
+        event (``by``: this step's scripted actions), with the states just before and after it."""
+        now = self.arrangement()
+        found = changes(self.expected, now, self.k, (self.k + 1) * CONTROL_PERIOD, by)
+        if not found:
+            return
+        if self.expected != self.trace[-1]:
+            self.trace.append(dict(self.expected))
+        self.trace.append(now)
+        self.expected = dict(now)
+        self.events += found
+        self.pending += found
+
     def _displace(self, d) -> None:
         """Apply displacement ``d``, or refuse it (:class:`DisplaceError`) when it is not physical."""
-        what = f"--displace {d.text()}"
-        if d.name == self.held:
-            raise DisplaceError(f"{what}: refused: {d.name} is in the gripper at control step {self.k}; "
+        self._shift(d.name, d.dx, d.dy, f"--displace {d.text()}")
+
+    def _move(self, m) -> None:
+        """Apply move ``m`` (the object to its location's centre), or refuse it like a displacement."""
+        T = self.poses[m.name]
+        x, y = self.scene.location(m.location).centre[:2]
+        self._shift(m.name, x - T[0, 3], y - T[1, 3], f"--move {m.text()}")
+
+    def _shift(self, name: str, dx: float, dy: float, what: str) -> None:
+        """Move object ``name`` by (dx, dy) on the table, or refuse (:class:`DisplaceError`) when
+        it is in the gripper, or would stand off the table or inside another body."""
+        if name == self.held:
+            raise DisplaceError(f"{what}: refused: {name} is in the gripper at control step {self.k}; "
                                 f"pick a step when it stands on the table")
-        T = self.poses[d.name].copy()
-        T[:2, 3] += (d.dx, d.dy)
-        size = np.asarray(self.scene.object(d.name).size, float)
+        T = self.poses[name].copy()
+        T[:2, 3] += (dx, dy)
+        size = np.asarray(self.scene.object(name).size, float)
         corners = np.abs(T[:2, :2]) @ (size[:2] / 2)
         table = self.scene.table
         (tx, ty, _), (hx, hy, _) = table.centre, table.extents
         x, y = T[0, 3], T[1, 3]
         if x - corners[0] < tx - hx or x + corners[0] > tx + hx or y - corners[1] < ty - hy or y + corners[1] > ty + hy:
-            raise DisplaceError(f"{what}: refused: {d.name} would stand at ({x:.3f}, {y:.3f}) m, off the table "
+            raise DisplaceError(f"{what}: refused: {name} would stand at ({x:.3f}, {y:.3f}) m, off the table "
                                 f"(x {tx - hx:.2f} to {tx + hx:.2f} m, y {ty - hy:.2f} to {ty + hy:.2f} m)")
-        inside = self.monitor.overlaps(d.name, T, self.link_poses(), self.poses, ignore=("table",))
+        inside = self.monitor.overlaps(name, T, self.link_poses(), self.poses, ignore=("table",))
         if inside:
             body, depth = inside[0]
-            raise DisplaceError(f"{what}: refused at control step {self.k}: {d.name} would end "
+            raise DisplaceError(f"{what}: refused at control step {self.k}: {name} would end "
                                 f"{depth * 1000:.0f} mm inside {body}")
-        self.world.move_object(d.name, d.dx, d.dy)
-        self.moved_by_hand.append(d.name)
+        self.world.move_object(name, dx, dy)
+        self.moved_by_hand.append(name)
         self._read_objects()
 
     # ------------------------------------------------------------ phases
@@ -225,9 +287,13 @@ class Executor:
         tol = params.place_tol if phase.height == "place" else params.tol
         best, since, last_goal, result = np.inf, 0, None, None
         for _ in range(int(round(params.timeout / CONTROL_PERIOD))):
+            if self.pending and self.replanning and self.held is None:
+                raise Interrupted   # an empty hand stops anywhere
             try:
                 goal = self.goal(phase, step, target, aligned)
             except RegionBlocked as exc:
+                if self.pending and self.replanning:
+                    raise Interrupted from None   # the region was taken: stop, the object kept in the hand
                 raise RegionBlocked(f"{where}: {phase.describe(step.ee)} refused at once: {exc}", exc.blockers) from None
             if goal is not last_goal:
                 best, since, last_goal = np.inf, self.k, goal
@@ -298,6 +364,7 @@ class Executor:
         p.changeDynamics(world.bodies[target], -1, mass=self.scene.object(target).mass, physicsClientId=world.client)
         p.resetBaseVelocity(world.bodies[target], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=world.client)
         self.held = None
+        self.expected[target] = self.scene.locate(self.poses[target][:3, 3])
         record.place = {"object": target, "release_position_m": [round(float(v), 6) for v in self.poses[target][:3, 3]]}
         self._move_fingers(np.zeros(3), record.index, support)
 
@@ -322,6 +389,7 @@ class Executor:
         self.grasp_pose = p.multiplyTransforms(*p.invertTransform(*hand), *obj)  # the object in the hand's frame
         p.changeDynamics(self.world.bodies[name], -1, mass=0.0, physicsClientId=client)
         self.held = name
+        self.expected[name] = INTER
         self.offset = float(hand[0][2] - (obj[0][2] - self.scene.object(name).size[2] / 2))
 
     def _carry(self, position, orientation) -> None:
@@ -346,26 +414,40 @@ class Executor:
         if step.action == GRASP:
             self._collide(target, False)
             self.grip = target
-        for phase in motion_phases(step.action, step.ee):
-            if phase.kind == "reach":
-                self.reach(phase, step, target, support, where)
-            elif phase.kind == "close":
-                self.close(record, target, support, where)
-            else:
-                self.open(record, target, support)
+        try:
+            for phase in motion_phases(step.action, step.ee):
+                if phase.kind == "reach":
+                    self.reach(phase, step, target, support, where)
+                elif phase.kind == "close":
+                    self.close(record, target, support, where)
+                else:
+                    self.open(record, target, support)
+        except Interrupted:
+            if step.action == GRASP and self.held is None:   # stopped before the fingers held it
+                self._collide(target, True)
+                self.grip = None
+            if step.action == PLACE and self.held is None:   # stopped lifting off the placed object
+                self._placed(record, target)
+            raise
         if step.action == GRASP:  # the deepest any link went into any body, closing and lifting
             record.grasp["max_penetration_m"] = self._deepest(step.index)
         if step.action == PLACE:
-            self._collide(target, True)
-            self.grip = None
-            settled = self.poses[target][:3, 3]
-            released = np.array(record.place["release_position_m"])
-            record.place["settled_position_m"] = [round(float(v), 6) for v in settled]
-            record.place["settle_error_m"] = float(np.linalg.norm(settled - released))
+            self._placed(record, target)
+
+    def _placed(self, record, target) -> None:
+        """After a PLACE: ``target`` collides with the hand again; where it settled."""
+        self._collide(target, True)
+        self.grip = None
+        settled = self.poses[target][:3, 3]
+        released = np.array(record.place["release_position_m"])
+        record.place["settled_position_m"] = [round(float(v), 6) for v in settled]
+        record.place["settle_error_m"] = float(np.linalg.norm(settled - released))
 
     def execute(self, plan, on_step=None, raise_on_failure: bool = False) -> Execution:
         """Run every step of ``plan`` after v0; stop at the first failed step.
 
+        After an event (module docstring) the rest of the plan is replaced by a new plan
+        from the observed state (:meth:`replan`); the steps are numbered over the whole run.
         ``on_step`` is called with each finished :class:`~labkit.sim.record.StepRecord`;
         ``raise_on_failure`` re-raises a failed step's
         :class:`~labkit.errors.SimulationError` instead of returning the log with
@@ -373,31 +455,67 @@ class Executor:
         is always raised.
         """
         records, error = [], None
-        for step in plan.steps[1:]:
-            record = StepRecord(step.index, step.action, step.ee, step.held, self.k * CONTROL_PERIOD)
+        self.task, self.plans = plan.task, [plan]
+        queue = list(plan.steps[1:])
+        while queue:
+            step = replace(queue.pop(0), index=len(records) + 1)
+            record = StepRecord(step.index, step.action, step.ee, step.held, self.k * CONTROL_PERIOD,
+                                plan=len(self.plans) - 1)
             records.append(record)
+            finished = False
             try:
                 self.run_step(step, record)
-                record.status = "done"
+                record.status, finished = "done", True
+            except Interrupted:
+                record.status = "interrupted"
             except SimulationError as exc:
                 if raise_on_failure:
                     raise
                 record.status, error = "failed", str(exc)
             record.duration = self.k * CONTROL_PERIOD - record.start
             record.observed = self.arrangement()
+            self.trace.append(dict(record.observed))
             if on_step is not None:
                 on_step(record)
             if error:
                 break
+            if self.pending and self.replanning:
+                found = self.replan(start_location(step.action, step.ee, finished, self.held is not None))
+                if not found.found:
+                    error = (f"replanning at {found.time:.2f} s after {'; '.join(e.text() for e in found.events)}: "
+                             f"no plan from the observed state: {found.reason}")
+                    break
+                queue = list(found.plan.steps[1:])
+        self.completed = error is None
         if self.frame_every:  # the final state closes the film
             self.recorder.frame()
         return self.recorder.execution(records, error, self.monitor.minima())
 
+    def replan(self, ee: str) -> Replan:
+        """Plan again from the observed state, the end effector at ``ee``: the node of
+        :func:`~labkit.execution.replan_start`, the DFA state of the word observed so far."""
+        events, self.pending = tuple(self.pending), []
+        z_before, z = dfa_state(self.task, observed_word(self.task, self.scene, self.trace))
+        t0 = time.perf_counter()
+        try:
+            view, node = replan_start(self.scene, self.trace[-1], self.held, ee)
+            result = plan_task(view, self.task, start=(node, z_before), **self.planner)
+            found, plan, reason = result.found, result.plan, result.reason
+        except LabkitError as exc:
+            node, found, plan, reason = None, False, None, str(exc)
+        record = Replan(self.k, self.k * CONTROL_PERIOD, events, z, node, found, len(plan) if found else None,
+                        time.perf_counter() - t0, "" if found else reason, plan)
+        self.replans.append(record)
+        if found:
+            self.plans.append(plan)
+        return record
+
 
 def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 0, frame_size=(320, 240),
-            displace=None, on_step=None, raise_on_failure: bool = False, closeups: bool = False) -> Execution:
+            displace=None, on_step=None, raise_on_failure: bool = False, closeups: bool = False, moves=(),
+            replan: bool = True) -> Execution:
     """Run ``plan`` in ``world`` with a fresh :class:`Executor`; its log (see :meth:`Executor.execute`)."""
-    executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups)
+    executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups, moves, replan)
     return executor.execute(plan, on_step, raise_on_failure)
 
 

@@ -14,9 +14,10 @@ import numpy as np
 
 @dataclass
 class StepRecord:
-    """What happened in one plan step: timing, status, the arrangement observed at its end;
-    for a GRASP the ``grasp`` (finger angles at closure, contacts, deepest penetration),
-    for a PLACE the ``place`` (release and settled positions)."""
+    """What happened in one plan step: timing, status ("done", "failed", or "interrupted"
+    by an event), the arrangement observed at its end; for a GRASP the ``grasp`` (finger
+    angles at closure, contacts, deepest penetration), for a PLACE the ``place`` (release
+    and settled positions); ``plan``: 0 for the first plan, k for the k-th replan's."""
 
     index: int
     action: str
@@ -28,12 +29,13 @@ class StepRecord:
     observed: dict = field(default_factory=dict)
     grasp: dict | None = None
     place: dict | None = None
+    plan: int = 0
 
     def to_json(self) -> dict:
         """Plain data for run.json."""
         out = {"index": self.index, "action": self.action, "ee": self.ee, "held": self.held,
                "start": round(self.start, 4), "duration": round(self.duration, 4),
-               "status": self.status, "observed_arrangement": dict(self.observed)}
+               "status": self.status, "plan": self.plan, "observed_arrangement": dict(self.observed)}
         if self.grasp is not None:
             out["grasp"] = self.grasp
         if self.place is not None:

@@ -6,7 +6,10 @@
   (:func:`labkit.execution.judge`): the observed word (one letter at the start, one at
   the end of every step, from where the objects are) must be accepted, every object must
   end where the plan put it, the gripper and the held object must never touch anything
-  else (fcl clearances, every control step) and no joint limit may be exceeded.
+  else (fcl clearances, every control step) and no joint limit may be exceeded. After an
+  event (an object moved by a person, noticed every control step) the executor replans
+  from the observed state; the run is then judged on the whole observed trace and against
+  the last plan (``run.json``'s ``events`` and ``replans`` say what happened).
 - :func:`run_task` is the thin task-level function: :func:`labkit.planning.plan_task`,
   then :func:`execute_plan`.
 
@@ -21,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from labkit.errors import LabkitError
-from labkit.execution import CONTROL_PERIOD, Params, judge, limit_report, parse_displace
+from labkit.execution import CONTROL_PERIOD, Params, judge, limit_report, parse_displace, parse_move
 from labkit.planning import load_scene, plan_task
 from labkit.progress import bar
 from labkit.robot.jaco import jaco
@@ -32,8 +35,9 @@ from labkit.sim.world import build_world
 @dataclass(frozen=True, eq=False)
 class Run:
     """A finished run: the JSON ``report``, the :class:`~labkit.sim.record.Execution` log,
-    the ``plan`` executed, its ``scene``, the :class:`~labkit.execution.judge.Verdict` and,
-    from :func:`run_task`, the ``planning`` result."""
+    the ``plan`` executed, its ``scene``, the :class:`~labkit.execution.judge.Verdict`, from
+    :func:`run_task` the ``planning`` result, and the :class:`~labkit.execution.Replan`
+    records of the replans after events."""
 
     report: dict
     execution: object
@@ -41,10 +45,12 @@ class Run:
     scene: object
     verdict: object
     planning: object = None
+    replans: tuple = ()
 
 
 def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame_every: int = 0,
-                 frame_size=(320, 240), q0=None, progress=None, on_step=None, closeups: bool = False) -> Run:
+                 frame_size=(320, 240), q0=None, progress=None, on_step=None, closeups: bool = False,
+                 moves=(), replan: bool = True, max_nodes: int | None = None, timeout: float | None = None) -> Run:
     """Execute ``plan`` on the simulated JACO in ``scene`` and judge it from the simulator.
 
     Parameters
@@ -69,6 +75,13 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
         (e.g. to say "executing step k + 1 of n" in a widget).
     closeups : bool
         render the hand from nearby at every grasp (``run.execution.closeups``).
+    moves : sequence of str or Move
+        ``OBJECT:LOCATION@STEP``: put an object into another region mid-run (a person
+        changing the task's state; the robot notices and replans).
+    replan : bool
+        notice events and replan (default); ``False``: execute the plan once, as the paper.
+    max_nodes, timeout : optional
+        the budgets of every replan (:func:`~labkit.planning.plan_task`).
 
     Returns
     -------
@@ -78,20 +91,23 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
     scene = load_scene(scene)
     if isinstance(displace, str):
         displace = parse_displace(displace, scene)
+    moves = tuple(parse_move(m, scene) if isinstance(m, str) else m for m in moves)
     pbar = bar(None, total=len(plan), desc=f"run {plan.task.name}"[:30], enabled=progress)
     update = pbar.update if hasattr(pbar, "update") else None
     world = build_world(scene, plan.initial_arrangement)
     t_exec = time.perf_counter()
     try:
-        executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups)
-        observed = [executor.arrangement()]
-        done = iter(range(1, len(plan) + 1))
+        planner = {k: v for k, v in (("max_nodes", max_nodes), ("timeout", timeout)) if v is not None}
+        executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups, moves, replan, planner)
+
+        done = {}
 
         def finished(record):
             if update:
                 update(1)
-            if on_step is not None:
-                on_step(next(done), len(plan))
+            done[record.plan] = done.get(record.plan, 0) + 1
+            if on_step is not None:   # step k of the plan being executed (after a replan, of the new one)
+                on_step(done[record.plan], len(executor.plans[record.plan]))
 
         ex = executor.execute(plan, on_step=finished)
     finally:
@@ -99,14 +115,13 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
         if update:
             pbar.close()
     exec_wall = time.perf_counter() - t_exec
-    observed += [s.observed for s in ex.steps]
     limits = limit_report(jaco(), ex.q, ex.qd)
     by_link = {n: _finite(v) for n, v in ex.min_by_link.items()}
     by_body = {n: _finite(v) for n, v in ex.min_by_body.items()}
-    verdict = judge(plan, scene, observed, completed=ex.error is None and len(ex.steps) == len(plan),
+    verdict = judge(plan, scene, executor.trace, completed=executor.completed,
                     min_clearance=_finite(ex.min_clearance), limits_ok=limits["limits_ok"], error=ex.error,
                     max_penetration=ex.max_penetration, penetration_tol=params.grip_tolerance,
-                    moved_by_hand=executor.moved_by_hand, clearance_at=_closest(ex))
+                    moved_by_hand=executor.moved_by_hand, clearance_at=_closest(ex), replans=executor.plans[1:])
     report = {
         "task": plan.task.name,
         "formula": str(plan.task.formula),
@@ -140,18 +155,22 @@ def execute_plan(scene, plan, *, params: Params = Params(), displace=None, frame
         "execution_wall_seconds": exec_wall,
         "realtime_factor": ex.sim_seconds / exec_wall if exec_wall > 0 else None,
         "displace": None if displace is None else {**displace.to_json(), "applied": displace.step < len(ex.t)},
+        "moves": [{**m.to_json(), "applied": m.step < len(ex.t)} for m in moves],
+        "events": [e.to_json() for e in executor.events],
+        "replans": [r.to_json() for r in executor.replans],
         "files": [],
     }
-    return Run(report, ex, plan, scene, verdict)
+    return Run(report, ex, plan, scene, verdict, replans=tuple(executor.replans))
 
 
 def run_task(scene=None, task: str = "task2", *, params: Params = Params(), displace=None, frame_every: int = 0,
              frame_size=(320, 240), progress=None, on_step=None, max_nodes: int | None = None,
-             timeout: float | None = None, closeups: bool = False) -> Run:
+             timeout: float | None = None, closeups: bool = False, moves=(), replan: bool = True) -> Run:
     """Plan ``task`` in ``scene`` (:func:`~labkit.planning.plan_task`), then :func:`execute_plan`.
 
     ``task`` is a task name of the scene, a co-safe formula over ``obj@label``, or a
-    :class:`~labkit.planning.Task`; ``max_nodes`` and ``timeout`` are the planner's budgets.
+    :class:`~labkit.planning.Task`; ``max_nodes`` and ``timeout`` are the planner's budgets
+    (of the first plan and of every replan).
     The other arguments are :func:`execute_plan`'s.
 
     >>> run = run_task(task="E pen@pen")  # already true: the plan is v0 alone
@@ -171,9 +190,10 @@ def run_task(scene=None, task: str = "task2", *, params: Params = Params(), disp
     if not result.found:
         raise LabkitError(f"task {result.task.name!r} has no plan in scene {scene.name!r}: {result.reason}")
     run = execute_plan(scene, result.plan, params=params, displace=displace, frame_every=frame_every,
-                       frame_size=frame_size, progress=progress, on_step=on_step, closeups=closeups)
+                       frame_size=frame_size, progress=progress, on_step=on_step, closeups=closeups, moves=moves,
+                       replan=replan, max_nodes=max_nodes, timeout=timeout)
     run.report["wall_seconds"] = time.perf_counter() - t0
-    return Run(run.report, run.execution, run.plan, run.scene, run.verdict, result)
+    return Run(run.report, run.execution, run.plan, run.scene, run.verdict, result, run.replans)
 
 
 def _finite(x) -> float | None:

@@ -122,8 +122,9 @@ def test_cli_run_writes_report_gif_and_plots(tmp_path):
 
 
 def test_a_blocked_region_fails_at_once_naming_the_object_in_the_way():
-    # the meat is pushed into heat (control step 100) before the salad is brought there
-    report = run_task(None, "E salad@heat", displace="meat:0.02,-0.28@100", progress=False).report
+    # the meat is pushed into heat (control step 100) before the salad is brought there; the plan is
+    # executed as the paper does, once (with replanning the robot clears heat first: test_replan.py)
+    report = run_task(None, "E salad@heat", displace="meat:0.02,-0.28@100", progress=False, replan=False).report
     assert not report["success"] and report["moved_by_hand"] == ["meat"]
     failed = report["steps"][-1]
     assert failed["status"] == "failed" and failed["action"] == "HOLD" and failed["ee"] == "heat"
@@ -133,9 +134,10 @@ def test_a_blocked_region_fails_at_once_naming_the_object_in_the_way():
 
 
 def test_a_region_is_used_where_it_is_free():
-    # the apple is pushed into the middle of the tray (40 cm wide); the toast goes beside it
+    # the apple is pushed into the middle of the tray (40 cm wide); the toast goes beside it (the plan
+    # executed once: a replan would first take the apple out, the abstraction holds one object per location)
     scene = load_scene(scene_file("breakfast"))
-    run = run_task(scene, "E toast@tray", displace="apple:0.13,0.22@100", progress=False)
+    run = run_task(scene, "E toast@tray", displace="apple:0.13,0.22@100", progress=False, replan=False)
     report, ex = run.report, run.execution
     assert report["success"], report["failure_reasons"]
     assert report["moved_by_hand"] == ["apple"] and report["final_arrangement"]["apple"] == "tray"
@@ -161,7 +163,11 @@ def test_an_object_moved_by_hand_that_the_task_never_touches_does_not_fail_it():
     report = run_task(None, "E meat@heat", displace="pen:-0.15,0@100", progress=False).report
     assert report["success"], report["failure_reasons"]
     assert report["moved_by_hand"] == ["pen"] and report["final_arrangement"]["pen"] is None
-    assert report["moved_by_plan"] == ["meat"] and not report["arrangement_matches"]
+    assert report["moved_by_plan"] == ["meat"]
+    # noticed and replanned for: the last plan knows the pen is in no region, so everything ended where it says
+    assert [e["object"] for e in report["events"]] == ["pen"] and report["arrangement_matches"]
+    static = run_task(None, "E meat@heat", displace="pen:-0.15,0@100", progress=False, replan=False).report
+    assert static["success"] and static["events"] and not static["replans"] and not static["arrangement_matches"]
 
 
 @pytest.mark.parametrize("displace, message", [
