@@ -65,7 +65,8 @@ def _cmd_run(args) -> int:
     video = video_path(args.video) if args.video else None
     every = video_frame_every() if video else gif_frame_every() if args.gif else 0
     run = run_task(args.scene, args.task, displace=args.displace, frame_every=every, frame_size=size,
-                   progress=not args.json and None, max_nodes=args.max_nodes, timeout=args.timeout)
+                   progress=not args.json and None, max_nodes=args.max_nodes, timeout=args.timeout,
+                   moves=args.move or ())
     write_run(run, Path(args.out), gif=args.gif, video=video, frame_every=every)
     report = run.report
     if args.json:
@@ -85,6 +86,14 @@ def _cmd_run(args) -> int:
             print("clearance by link (m): " + ", ".join(f"{name} {value:.3f}" for name, value in by_link.items()))
         if report["moved_by_hand"]:
             print(f"moved by hand: {', '.join(report['moved_by_hand'])} (judged by the task's trace)")
+        for event in report["events"]:
+            by = f" ({event['by']})" if event["by"] else ""
+            print(f"event at {event['time']:.2f} s: {event['object']} moved from {event['from'] or 'no region'} "
+                  f"to {event['to'] or 'no region'}{by}")
+        for replan in report["replans"]:
+            found = f"{replan['plan_length']} actions" if replan["found"] else f"no plan: {replan['reason']}"
+            print(f"replanned at {replan['time']:.2f} s from DFA state {replan['dfa_state']}: {found} "
+                  f"({replan['planning_seconds'] * 1000:.1f} ms)")
         for path in report.get("files", []):
             print(f"wrote {path}")
     return 0 if report["success"] else 1
@@ -153,7 +162,7 @@ def _cmd_demo(args) -> int:
     _cmd_render(argparse.Namespace(out=out / "figures", names=None, format="png", dpi=DPI, list=False, json=False))
     print(f"demo: {DEMO_WHY}")
     code = _cmd_run(argparse.Namespace(scene=None, task=DEMO_TASK, out=out / "task2", gif=True, video=None, size="320x240",
-                                       displace=None, json=False, max_nodes=MAX_NODES, timeout=TIMEOUT))
+                                       displace=None, move=None, json=False, max_nodes=MAX_NODES, timeout=TIMEOUT))
     print(f"demo: course figures in {out / 'figures'}/, Task 2 animation {out / 'task2' / 'run.gif'}, "
           f"plots {out / 'task2' / 'ee_path.png'} and {out / 'task2' / 'clearance.png'}, "
           f"every control step in {out / 'task2' / 'trajectory.npz'}")
@@ -287,6 +296,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--size", default="320x240", metavar="WxH",
                    help="frame size in pixels for --gif and --video, up to 1280x960 (default 320x240)")
     s.add_argument("--displace", help="OBJECT:DX,DY@STEP, move an object mid-run (m, control step)")
+    s.add_argument("--move", action="append", metavar="OBJECT:LOCATION@STEP",
+                   help="put an object into another location at a control step, as a person would; the robot "
+                        "notices and replans (several allowed)")
     budget_options(s)
     s.add_argument("--json", action="store_true")
     s.set_defaults(fn=_cmd_run)

@@ -85,6 +85,7 @@ EXAMPLES = [
     (["run", "--task", "E pen@pen", "--out", "{tmp}", "--gif", "--displace", "book:0.01,0@0", "--json",
       "--scene", "{scene}"], 0),
     (["run", "--task", "E pen@pen", "--out", "{tmp}", "--video", "{video}", "--size", "64x48"], 0),
+    (["run", "--task", "E meat@heat", "--out", "{tmp}", "--move", "meat:heat@100"], 0),
     (["render", "--out", "{tmp}", "dfa_phi1", "--json"], 0),
     (["render", "--out", "{tmp}", "dfa_phi1", "--format", "png", "--dpi", "72"], 0),
     (["render", "--out", "{tmp}", "dfa_phi1", "--format", "svg"], 0),
