@@ -29,7 +29,7 @@ from labkit.ltl import to_dfa
 from labkit.planning.abstraction import GRASP, HOLD, MOVE, PLACE, Node, abstraction_size, is_valid
 from labkit.planning.product import (HEURISTIC_NAMES, Product, ProductTooLarge, explicit_product,
                                      explicit_search)
-from labkit.planning.scene import load_scene
+from labkit.planning.scene import INTER, load_scene
 from labkit.planning.search import best_first
 from labkit.planning.task import Task, capacity_groups, task_of
 
@@ -148,8 +148,10 @@ class Plan:
         return [s.text for s in self.steps]
 
     def moved(self) -> list:
-        """The transfers in order: ``(object, from, to)`` per PLACE."""
-        out, source = [], {}
+        """The transfers in order: ``(object, from, to)`` per PLACE (from ``inter`` for an object
+        already in the hand at the first node, as a replan may start)."""
+        first = self.nodes[0]
+        out, source = [], ({first.held: INTER} if first.held is not None else {})
         for prev, v in zip(self.nodes, self.nodes[1:]):
             if v.action == GRASP:
                 source[v.held] = v.ee
