@@ -8,6 +8,11 @@
 - ``sim_task2_video``: the same run rendering a 640x480 frame every 10 control steps (the
   cadence of ``labkit run --video``: 10 fps, the video lasts as long as the simulated run),
   then the H.264 MP4 written (imageio-ffmpeg's ffmpeg): render, encode and their sum.
+- ``sim_replan``: one replan (:func:`labkit.execution.replan`: the observed word read, the
+  start node built, the product searched from it) in the paper's scene, for the events of
+  ``tests/sim/test_replan.py`` rebuilt from the paper tasks' plans (no simulator): an
+  object taken back before and after it was needed, one dropped where the robot goes,
+  and events that make the task impossible. Target ≤ 50 ms per replan.
 """
 from __future__ import annotations
 
@@ -94,4 +99,59 @@ def task2_video(quick: bool) -> list:
                  lambda n, sim: f"{float(fps):g} fps, {float(n / fps):.1f} s of video for {sim:.1f} s simulated")
 
 
-BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_gif": task2_gif, "sim_task2_video": task2_video}
+#: The events of the replanning tests: (task, plan steps done before it, object, its new location or
+#: None for no region, what it is).
+EVENTS = (
+    ("task1", 7, "meat", "prep", "meat taken back before it was needed"),
+    ("task1", 12, "salad", "wait", "salad taken back after it was needed"),
+    ("task1", 9, "book", "pers-2", "book dropped where the salad goes"),
+    ("task1", 0, "salad", None, "salad pushed out of every region (no plan)"),
+    ("task2", 12, "book", "pers-1", "book taken back while it is needed"),
+    ("task2", 18, "salad", "wait", "salad taken back after it was needed"),
+    ("task2", 21, "pen", "heat", "pen dropped where the meat goes"),
+    ("task2_tightened", 0, "meat", "pers-2", "raw meat served by a person (no plan)"),
+)
+
+
+def replan_states(scene, events=EVENTS) -> list:
+    """Per event: ``(task, trace, held, ee, what)`` — the arrangements the run observed (the
+    plan's, step by step; the event's; the end of the step it stopped, the same) and the
+    hand — rebuilt from the task's plan."""
+    from labkit.planning import plan_task, task_of
+
+    out = []
+    for name, done, obj, where, what in events:
+        task = task_of(scene, name)
+        steps = plan_task(scene, task).plan.steps
+        trace = [dict(s.arrangement) for s in steps[:done + 1]]
+        trace += [{**trace[-1], obj: where}] * 2
+        held = steps[done].held
+        ee = steps[done].ee if done else "inter"
+        out.append((task, trace, held, ee, f"{name}: {what}"))
+    return out
+
+
+def replan_time(quick: bool) -> list:
+    """The time of one replan for each event of :data:`EVENTS` (median), and the largest."""
+    from labkit.benchmarks.timing import measure
+    from labkit.execution import replan
+    from labkit.planning import load_scene
+
+    scene = load_scene()
+    reps = 5 if quick else 30
+    rows, worst = [], 0.0
+    for task, trace, held, ee, what in replan_states(scene):
+        result = replan(scene, task, trace, held, ee)
+        stats = measure(lambda: replan(scene, task, trace, held, ee), reps=reps, warmup=1)
+        worst = max(worst, stats["median"])
+        outcome = f"{result.length} actions from DFA state {result.dfa_state}" if result.found else \
+            f"no plan ({result.reason[:60]}…)"
+        rows.append(row(f"sim replan: {what}", stats["median"], reps, "ms", target="<= 50 ms",
+                        ok=stats["median"] <= 0.050, note=outcome))
+    rows.append(row("sim replan: slowest of the events", worst, reps, "ms", target="<= 50 ms", ok=worst <= 0.050,
+                    note=f"{len(EVENTS)} events of both paper tasks, paper scene"))
+    return rows
+
+
+BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_gif": task2_gif, "sim_task2_video": task2_video,
+              "sim_replan": replan_time}

@@ -21,12 +21,13 @@ from labkit.execution.events import DisplaceError, Displacement, Move, parse_dis
 from labkit.execution.goals import (RegionBlocked, arrangement_positions, free_region, grip_axis, keep_out_planes,
                                     location_goal, phase_height, reach_goal)
 from labkit.execution.judge import Verdict, judge, limit_report
-from labkit.execution.observe import Event, Replan, changes, dfa_state, observed_word, replan_start, start_location
+from labkit.execution.observe import (Event, Replan, changes, dfa_state, observed_word, replan, replan_start,
+                                      start_location)
 from labkit.execution.params import CONTROL_PERIOD, Params
 from labkit.execution.phases import Phase, PlanStepError, motion_phases
 
 __all__ = ["CONTROL_PERIOD", "DisplaceError", "Displacement", "Event", "Move", "Params", "Phase", "PlanStepError",
            "RegionBlocked", "Replan", "Verdict", "arrangement_positions", "changes", "dfa_state", "free_region",
            "grip_axis", "judge", "keep_out_planes", "limit_report", "location_goal", "motion_phases",
-           "observed_word", "parse_displace", "parse_move", "phase_height", "reach_goal", "replan_start",
+           "observed_word", "parse_displace", "parse_move", "phase_height", "reach_goal", "replan", "replan_start",
            "start_location"]

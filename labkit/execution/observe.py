@@ -17,8 +17,9 @@ plain Python, to notice such a change and plan again from where it is:
   (action, end-effector location, held object, arrangement) and the scene over the
   objects that stand in a region (an object in none cannot be grasped by any plan, and
   every proposition about it is false while it stays there).
-- :class:`Replan` records one replanning: when, why, from which node and DFA state, how
-  long the new plan is and how long the search took.
+- :func:`replan` plans again from there (:func:`labkit.planning.plan_task` with
+  ``start``); its :class:`Replan` records when, why, from which node and DFA state, how
+  long the new plan is and how long it took.
 
 >>> from labkit.planning import load_scene, task_of
 >>> scene = load_scene()
@@ -33,11 +34,12 @@ plain Python, to notice such a change and plan again from where it is:
 """
 from __future__ import annotations
 
+import time as clock
 from dataclasses import dataclass
 from types import MappingProxyType
 
 from labkit.errors import LabkitError
-from labkit.planning import GRASP, HOLD, INTER, MOVE, PLACE, Node, letter_function
+from labkit.planning import GRASP, HOLD, INTER, MOVE, PLACE, Node, letter_function, plan_task
 
 
 @dataclass(frozen=True)
@@ -169,8 +171,38 @@ class Replan:
     def to_json(self) -> dict:
         """Plain data for run.json (the plan as narrated lines)."""
         return {"step": self.step, "time": round(self.time, 4), "events": [e.text() for e in self.events],
-                "dfa_state": self.dfa_state, "start": {"action": self.start.action, "ee": self.start.ee,
-                                                       "held": self.start.held},
+                "dfa_state": self.dfa_state,
+                "start": None if self.start is None else {"action": self.start.action, "ee": self.start.ee,
+                                                          "held": self.start.held},
                 "found": self.found, "plan_length": self.length, "planning_seconds": self.seconds,
                 "reason": self.reason or None,
                 "plan": self.plan.narration()[1:] if self.plan is not None else []}
+
+
+def replan(scene, task, trace, held: str | None, ee: str, *, step: int = 0, time: float = 0.0, events=(),
+           **budgets) -> Replan:
+    """Plan ``task`` again from the last arrangement of ``trace`` (the arrangements observed
+    so far, the start's first), the hand holding ``held`` at ``ee``, the DFA in the state the
+    observed word leads to; ``step``, ``time`` and ``events`` say when and why (for the
+    record); ``budgets`` are :func:`~labkit.planning.plan_task`'s ``max_nodes`` and ``timeout``.
+
+    ``seconds`` in the record is the whole of it: the word read, the start built, the search.
+
+    >>> from labkit.planning import load_scene, task_of
+    >>> scene = load_scene()
+    >>> served = {"meat": "heat", "salad": "pers-2", "book": "pers-1", "pen": "pen"}
+    >>> r = replan(scene, task_of(scene, "task1"), [dict(scene.initial), served, {**served, "salad": "wait"}],
+    ...            None, "inter")
+    >>> r.found, r.dfa_state, r.plan.narration()[1:3]
+    (True, 1, ['MOVE the empty gripper from inter to heat', 'GRASP meat at heat'])
+    """
+    t0 = clock.perf_counter()
+    z_before, z = dfa_state(task, observed_word(task, scene, trace))
+    try:
+        view, node = replan_start(scene, trace[-1], held, ee)
+        result = plan_task(view, task, start=(node, z_before), **budgets)
+        found, plan, reason = result.found, result.plan, result.reason
+    except LabkitError as exc:
+        node, found, plan, reason = None, False, None, str(exc)
+    return Replan(step, time, tuple(events), z, node, found, len(plan) if found else None,
+                  clock.perf_counter() - t0, "" if found else reason, plan)

@@ -44,7 +44,6 @@ monitor (:mod:`labkit.sim.clearance`) measures every robot link against every bo
 """
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 from math import asin
 
@@ -53,11 +52,11 @@ import pybullet as p
 
 from labkit.control import Controller
 from labkit.control.controller import yaw_row
-from labkit.errors import LabkitError, SimulationError
-from labkit.execution import (CONTROL_PERIOD, DisplaceError, Params, RegionBlocked, Replan, changes, dfa_state,
-                              grip_axis, motion_phases, observed_word, reach_goal, replan_start, start_location)
+from labkit.errors import SimulationError
+from labkit.execution import (CONTROL_PERIOD, DisplaceError, Params, RegionBlocked, Replan, changes, grip_axis,
+                              motion_phases, reach_goal, replan, start_location)
 from labkit.execution.bodies import static_parts
-from labkit.planning import GRASP, INTER, PLACE, plan_task
+from labkit.planning import GRASP, INTER, PLACE
 from labkit.robot.jaco import jaco
 from labkit.robot.shapes import FINGER_Q_MAX
 from labkit.sim.camera import closeup_camera, overview_camera, render
@@ -492,22 +491,14 @@ class Executor:
         return self.recorder.execution(records, error, self.monitor.minima())
 
     def replan(self, ee: str) -> Replan:
-        """Plan again from the observed state, the end effector at ``ee``: the node of
-        :func:`~labkit.execution.replan_start`, the DFA state of the word observed so far."""
+        """Plan again from the observed state, the end effector at ``ee``
+        (:func:`labkit.execution.replan`: the observed node, the DFA state of the word observed so far)."""
         events, self.pending = tuple(self.pending), []
-        z_before, z = dfa_state(self.task, observed_word(self.task, self.scene, self.trace))
-        t0 = time.perf_counter()
-        try:
-            view, node = replan_start(self.scene, self.trace[-1], self.held, ee)
-            result = plan_task(view, self.task, start=(node, z_before), **self.planner)
-            found, plan, reason = result.found, result.plan, result.reason
-        except LabkitError as exc:
-            node, found, plan, reason = None, False, None, str(exc)
-        record = Replan(self.k, self.k * CONTROL_PERIOD, events, z, node, found, len(plan) if found else None,
-                        time.perf_counter() - t0, "" if found else reason, plan)
+        record = replan(self.scene, self.task, self.trace, self.held, ee, step=self.k, time=self.k * CONTROL_PERIOD,
+                        events=events, **self.planner)
         self.replans.append(record)
-        if found:
-            self.plans.append(plan)
+        if record.found:
+            self.plans.append(record.plan)
         return record
 
 

@@ -10,7 +10,8 @@ import json
 
 import pytest
 
-from labkit.execution import DisplaceError, replan_start
+from labkit.benchmarks.sim import replan_states
+from labkit.execution import DisplaceError, replan, replan_start
 from labkit.ltl.semantics import holds
 from labkit.planning import INTER, load_scene, replay
 from labkit.sim import run_task, write_run
@@ -28,21 +29,26 @@ def _observed_at(run, scene, k: int, held) -> dict:
             for j, name in enumerate(ex.object_names)}
 
 
-def check_recovered(run, scene, moves):
-    """What every recovered run must show; returns its report."""
+def check_recovered(run, scene, moves, bench=None):
+    """What every recovered run must show; returns its report. ``bench``: the index of this
+    event in the replanning benchmark, whose state (rebuilt from the plan) must be this run's."""
     report = run.report
+    if bench is not None:
+        task, trace, held, ee, _ = replan_states(scene)[bench]
+        assert replan_start(scene, trace[-1], held, ee)[1] == run.replans[0].start
+        assert replan(scene, task, trace, held, ee).dfa_state == run.replans[0].dfa_state
     assert report["success"], report["failure_reasons"]
     assert report["trace_accepted"] and report["completed"]
     assert [e["by"] for e in report["events"]] == [f"--move {m}" for m in moves]
     assert run.replans and len(run.replans) == len(moves)
-    for replan in run.replans:
-        assert replan.found and replan.length == len(replan.plan)
-        start = replan.start
+    for record in run.replans:
+        assert record.found and record.length == len(record.plan)
+        start = record.start
         observed = dict(zip(scene.object_names, start.arrangement))
-        assert observed == _observed_at(run, scene, replan.step - 1, start.held)   # read back from the simulator
+        assert observed == _observed_at(run, scene, record.step - 1, start.held)   # read back from the simulator
         view, _ = replan_start(scene, observed, start.held, start.ee)
-        assert replay(view, replan.plan.nodes) == []                            # physically valid, replayed
-        assert replan.plan.dfa_run[1] == replan.dfa_state                       # from the observed DFA state
+        assert replay(view, record.plan.nodes) == []                            # physically valid, replayed
+        assert record.plan.dfa_run[1] == record.dfa_state                       # from the observed DFA state
     word = [set(letter) for letter in report["observed_word"]]
     assert holds(run.plan.task.formula, word)                                   # the semantics, not the DFA
     assert report["observed_dfa_run"][-1] in run.plan.task.dfa.accepting
@@ -73,7 +79,7 @@ def _run(task, *moves, displace=None):
 def test_task1_meat_taken_back_before_it_was_needed(scene):
     # while the robot goes for the salad, the heated meat is put back on the preparation area
     run = _run("task1", "meat:prep@4200")
-    report = check_recovered(run, scene, ["meat:prep@4200"])
+    report = check_recovered(run, scene, ["meat:prep@4200"], bench=0)
     assert report["events"][0] | {"time": 0} == {"step": 4200, "time": 0, "object": "meat", "from": "heat",
                                                  "to": "prep", "by": "--move meat:prep@4200"}
     replan = run.replans[0]
@@ -86,7 +92,7 @@ def test_task1_meat_taken_back_before_it_was_needed(scene):
 
 def test_task1_salad_taken_back_after_it_was_needed(scene):
     run = _run("task1", "salad:wait@7000")
-    report = check_recovered(run, scene, ["salad:wait@7000"])
+    report = check_recovered(run, scene, ["salad:wait@7000"], bench=1)
     replan = run.replans[0]
     assert replan.dfa_state == 1                                  # kept, not reset: only meat@pers is left
     assert all(step.target != "salad" for step in replan.plan.steps)
@@ -97,7 +103,7 @@ def test_task1_salad_taken_back_after_it_was_needed(scene):
 def test_task1_book_dropped_where_the_salad_is_going(scene):
     # the robot carries the salad to pers-2; the book is put down there
     run = _run("task1", "book:pers-2@5600")
-    report = check_recovered(run, scene, ["book:pers-2@5600"])
+    report = check_recovered(run, scene, ["book:pers-2@5600"], bench=2)
     stopped = next(s for s in report["steps"] if s["status"] == "interrupted")
     assert (stopped["action"], stopped["ee"], stopped["held"]) == ("HOLD", "pers-2", "salad")
     stop = stopped["start"] + stopped["duration"]
@@ -120,14 +126,14 @@ def test_task1_salad_pushed_out_of_every_region_is_impossible(scene, tmp_path):
 # ---------------------------------------------------------------------- task 2
 def test_task2_book_taken_back_while_it_is_needed(scene):
     run = _run("task2", "book:pers-1@6700")
-    check_recovered(run, scene, ["book:pers-1@6700"])
+    check_recovered(run, scene, ["book:pers-1@6700"], bench=4)
     replan = run.replans[0]
     assert replan.dfa_state == 2 and ("book", "pers-1", "book") in replan.plan.moved()
 
 
 def test_task2_salad_taken_back_after_it_was_needed(scene):
     run = _run("task2", "salad:wait@10000")
-    check_recovered(run, scene, ["salad:wait@10000"])
+    check_recovered(run, scene, ["salad:wait@10000"], bench=5)
     replan = run.replans[0]
     assert replan.dfa_state == 6                                  # only meat@heat is left
     assert replan.plan.moved() == [("meat", "pers-2", "heat")]
@@ -135,7 +141,7 @@ def test_task2_salad_taken_back_after_it_was_needed(scene):
 
 def test_task2_pen_dropped_on_the_heater_the_meat_is_going_to(scene):
     run = _run("task2", "pen:heat@11700")
-    report = check_recovered(run, scene, ["pen:heat@11700"])
+    report = check_recovered(run, scene, ["pen:heat@11700"], bench=6)
     replan = run.replans[0]
     assert replan.start.held == "meat" and replan.dfa_state == 6
     moved = replan.plan.moved()
