@@ -69,6 +69,8 @@ from labkit.sim.world import TIME_STEP, home_configuration, pose_matrices
 GOAL_RESOLUTION = 5e-4
 #: Metres of progress a radian of the gripper's tilt or yaw counts for (the hand is ~10 cm).
 ANGLE_SCALE = 0.1
+#: Simulated seconds the frames after a replan carry its banner.
+BANNER_SECONDS = 3.0
 
 
 class Interrupted(Exception):
@@ -196,8 +198,16 @@ class Executor:
         self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, links[self._hand][:3, 3], self.fingers,
                           index, measure, self.states)
         if self.frame_every and self.k % self.frame_every == 0:
-            self.recorder.frame()
+            self.recorder.frame(self._banner())
         self.k += 1
+
+    def _banner(self) -> str | None:
+        """The caption of a frame within :data:`BANNER_SECONDS` after a replan (the GIF marks each)."""
+        if not self.replans or (self.k - self.replans[-1].step) * CONTROL_PERIOD > BANNER_SECONDS:
+            return None
+        r = self.replans[-1]
+        what = f"{r.length} actions" if r.found else "no plan"
+        return f"replan {len(self.replans)} at {r.time:.1f} s: {r.events[0].text() if r.events else ''} -> {what}"
 
     def _notice(self, by) -> None:
         """Compare the abstract state read now with the expected one; log every difference as an
@@ -487,7 +497,7 @@ class Executor:
                 queue = list(found.plan.steps[1:])
         self.completed = error is None
         if self.frame_every:  # the final state closes the film
-            self.recorder.frame()
+            self.recorder.frame(self._banner())
         return self.recorder.execution(records, error, self.monitor.minima())
 
     def replan(self, ee: str) -> Replan:

@@ -124,10 +124,16 @@ class Recorder:
                            ("objects", poses[:, :3]), ("object_quats", poses[:, 3:])):
             r[key].append(np.array(value, dtype=float) if key not in ("t", "step", "penetration", "grip") else value)
 
-    def frame(self) -> None:
-        """Render one frame now (its wall time is kept apart in ``render_seconds``)."""
+    def frame(self, banner: str | None = None) -> None:
+        """Render one frame now, with ``banner`` written across its top if given (its wall time
+        is kept apart in ``render_seconds``)."""
         t0 = time.perf_counter()
-        self.frames.append(self._render())
+        image = self._render()
+        if banner:
+            from labkit.sim.camera import label
+
+            image = label(image, [(banner, (image.shape[1] / 2, 9))])
+        self.frames.append(image)
         self.render_seconds += time.perf_counter() - t0
 
     def execution(self, steps: list, error: str | None, minima=None) -> Execution:

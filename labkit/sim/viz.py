@@ -127,6 +127,60 @@ def plot_reactivity(run, scene=None):
     return fig
 
 
+#: The replanning demo (notebook 08): Task 1, the heated meat put back on the preparation area.
+REPLAN_TASK, REPLAN_MOVES = "task1", ("meat:prep@4200",)
+
+_ACTION_COLOURS = {"MOVE": "#9ecae1", "GRASP": "#fdae6b", "HOLD": "#a1d99b", "PLACE": "#bcbddc"}
+
+
+@lru_cache(maxsize=1)
+def _replan_run():
+    return run_task(None, REPLAN_TASK, moves=REPLAN_MOVES, progress=False)
+
+
+def plot_replans(run):
+    """The original plan and every replanned one, one row each, step by step: executed steps
+    solid (an interrupted one edged red), the steps a replan dropped faded, each event a
+    dashed line where the robot noticed it."""
+    records, plans = run.execution.steps, [run.plan] + [r.plan for r in run.replans if r.found]
+    starts = [1]
+    for k in range(1, len(plans)):
+        starts.append(next(s.index for s in records if s.plan == k))
+    width = max(st + len(p) for st, p in zip(starts, plans))
+    fig, ax = plt.subplots(figsize=(max(7.0, 0.32 * width), 1.1 + 0.75 * len(plans)))
+    for row, (plan, first) in enumerate(zip(plans, starts)):
+        done = {s.index: s for s in records if s.plan == row}
+        y = len(plans) - 1 - row
+        for j, step in enumerate(plan.steps[1:]):
+            x = first + j
+            rec = done.get(x)
+            ax.add_patch(plt.Rectangle((x - 0.45, y - 0.32), 0.9, 0.64, color=_ACTION_COLOURS[step.action],
+                                       alpha=1.0 if rec else 0.25, lw=0))
+            if rec is not None and rec.status != "done":
+                ax.add_patch(plt.Rectangle((x - 0.45, y - 0.32), 0.9, 0.64, fill=False, ec="#d62728", lw=2))
+            what = step.target or step.ee
+            ax.text(x, y, f"{step.action[0]}\n{what[:5]}", ha="center", va="center", fontsize=6,
+                    alpha=1.0 if rec else 0.4)
+    for r in run.replans:
+        x = next((s.index for s in records if s.start >= r.time - 1e-9), width) - 0.5
+        ax.axvline(x, color="#d62728", ls="--", lw=1)
+        what = "; ".join(e.text() for e in r.events)
+        ax.text(x + 0.1, len(plans) - 0.45, f"{r.time:.1f} s: {what} (DFA state {r.dfa_state})", fontsize=7,
+                color="#d62728", va="bottom")
+    ax.set_yticks(range(len(plans)))
+    ax.set_yticklabels([f"replan {k} ({len(p)} actions)" if k else f"original ({len(p)} actions)"
+                        for k, p in reversed(list(enumerate(plans)))])
+    ax.set_xlim(0.3, width + 0.7)
+    ax.set_ylim(-0.6, len(plans) + 0.1)
+    ax.set_xlabel("step of the run (M = MOVE, G = GRASP, H = HOLD, P = PLACE; faded: dropped by a replan)")
+    ax.set_title(f"{run.report['task']}: the original plan and the replanned one "
+                 f"({'success' if run.report['success'] else 'failed'})", fontsize=10)
+    for side in ("top", "right"):
+        ax.spines[side].set_visible(False)
+    fig.tight_layout()
+    return fig
+
+
 def plot_ee_path(ex, scene, title: str = ""):
     """End-effector path: top view over the regions (left) and height over time (right)."""
     fig, (ax, az) = plt.subplots(1, 2, figsize=(10, 4.2), gridspec_kw={"width_ratios": [1.15, 1]})
@@ -242,6 +296,12 @@ def sim_reactivity():
     return plot_reactivity(_reactivity_run())
 
 
+def sim_replanning():
+    """Replanning: Task 1 with the heated meat put back on the preparation area; the original
+    plan and the replanned one."""
+    return plot_replans(_replan_run())
+
+
 def sim_task2_clearance():
     """Task 2: clearance of every robot link (and the held object) to every body, per control step."""
     return plot_clearance(_task_run("task2").execution, "(task2)")
@@ -257,4 +317,5 @@ FIGURES = {
     "sim_task2_ee_path": Figure(sim_task2_ee_path, "07_pick_and_place"),
     "sim_task2_clearance": Figure(sim_task2_clearance, "07_pick_and_place"),
     "sim_reactivity": Figure(sim_reactivity, "07_pick_and_place"),
+    "sim_replanning": Figure(sim_replanning, "08_replanning"),
 }
