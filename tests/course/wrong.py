@@ -227,6 +227,22 @@ WRONG = {
         "the pen at the very next step": [('"E(salad@pers & X E(salad@pers & pen@pers))"',
                                           '"E(salad@pers & X(salad@pers & pen@pers))"')],
     },
+    "08-replan": {
+        "'before' left at the initial state": [
+            ("        before, after = after, dfa.step(after, letter)\n", "        after = dfa.step(after, letter)\n")],
+        "the last letter read twice": [("    return before, after\n", "    return after, dfa.step(after, word[-1])\n")],
+        "before and after swapped": [("    return before, after\n", "    return after, before\n")],
+        "a stopped step keeps its location": [
+            ('    if finished or (action in ("GRASP", "PLACE") and held is None):', "    if True:")],
+        "a stopped step always at inter, even with the hand over its location": [
+            ('    if finished or (action in ("GRASP", "PLACE") and held is None):', "    if finished:")],
+        "a MOVE node with an object in the hand": [
+            ('    return ("HOLD", at, held, a) if held is not None else ("MOVE", at, None, a)',
+             '    return ("MOVE", at, held, a)')],
+        "an object in no region left out of the arrangement": [
+            ("    a = tuple(arrangement[o] for o in objects)",
+             "    a = tuple(arrangement[o] for o in objects if arrangement[o] is not None)")],
+    },
 }
 
 #: wrong solutions written out whole (where one replacement would not say it plainly)
@@ -274,6 +290,8 @@ TRIVIAL = {
     "06-qp": "import numpy as np\n\n\ndef solve_qp(J, x_tilde, W, w, eta, lam, qd_max):\n    return np.zeros(len(qd_max))\n",
     "07-phases": "def step_phases(action, ee):\n    return None\n",
     "07-own-task": 'serve_then_pen = "true"\n',
+    "08-replan": ("def observed_state(dfa, word):\n    return 0, 0\n\n\n"
+                  "def replan_node(arrangement, held, action, ee, finished, objects):\n    return None\n"),
 }
 
 
