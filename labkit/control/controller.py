@@ -5,7 +5,7 @@ Build a :class:`Goal` from plain primitives, make a :class:`Controller` once, th
 
     from labkit.control import Controller, Cylinder, Goal, Plane, Region
     goal = Goal(
-        region=Region(centre=[0.45, -0.2, 0.80], extents=[0.20, 0.15, 0.10], name="heat"),
+        region=Region(centre=[0.45, -0.2, 0.80], size=[0.20, 0.15, 0.10], name="heat"),
         height=0.80,                                   # target EE height (world z, m)
         keep_out=(Plane.horizontal(0.72, "table"),     # normals point to the allowed side
                   Plane.through([0.0, -0.6, 0.0], [0.0, 1.0, 0.0], "wall")),
@@ -281,10 +281,10 @@ class Controller:
         if goal is not self._goal:
             if not isinstance(goal, Goal):
                 raise ControlError(f"step() needs a Goal, got {type(goal).__name__}")
-            half = goal.region.extents[:2] / 2
+            half = goal.region.size[:2] / 2
             if np.any(half <= self.d_safe):
                 raise ControlError(f"region {goal.region.name!r} is too small for d_safe={self.d_safe} m: "
-                                   f"half extents {half.tolist()} must exceed it")
+                                   f"half sizes {half.tolist()} must exceed it")
             # The cost rows of eq. (2) (module docstring), as extra rows of the same pass: the
             # task x_tilde = z_ee - height; the gripper-down term on the tool axis (stacked last),
             # e = a - (0, 0, -1) with J_e = J_a = -[a]_x J_w; zero rows for the joint-limit

@@ -101,7 +101,7 @@ class Plane:
 
 @dataclass(frozen=True, eq=False)
 class Region:
-    """An axis-aligned box: ``centre`` and full side lengths ``extents`` (m).
+    """An axis-aligned box: ``centre`` and full side lengths ``size`` (m).
 
     >>> box = Region([0.4, 0.0, 0.75], [0.2, 0.1, 0.05], name="heat")
     >>> [(p.name, p.normal.tolist(), round(p.distance(box.centre), 3)) for p in box.lateral_planes()]
@@ -109,19 +109,19 @@ class Region:
     """
 
     centre: np.ndarray
-    extents: np.ndarray
+    size: np.ndarray
     name: str = "region"
 
     def __post_init__(self):
         object.__setattr__(self, "centre", _vector(self.centre, f"{self.name}: centre"))
-        extents = _vector(self.extents, f"{self.name}: extents")
-        if np.any(extents <= 0):
-            raise ControlError(f"{self.name}: extents must be positive, got {extents.tolist()}")
-        object.__setattr__(self, "extents", extents)
+        size = _vector(self.size, f"{self.name}: size")
+        if np.any(size <= 0):
+            raise ControlError(f"{self.name}: size must be positive, got {size.tolist()}")
+        object.__setattr__(self, "size", size)
 
     def lateral_planes(self) -> tuple:
         """The four side planes, normals pointing into the box: (+x, -x, +y, -y) faces."""
-        half = self.extents / 2
+        half = self.size / 2
         planes = []
         for axis, label in ((0, "x"), (1, "y")):
             for side, sign in (("+", 1.0), ("-", -1.0)):

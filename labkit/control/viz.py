@@ -69,7 +69,7 @@ def draw_planar_scene(ax, arm, q, goal: Goal, distances: bool = True):
     ax.set_aspect("equal")
     lo, hi = np.array([-0.3, -0.2]), np.array([1.3, 1.3])
     box = goal.region
-    (cx, _, cz), (ex, _, ez) = box.centre, box.extents
+    (cx, _, cz), (ex, _, ez) = box.centre, box.size
     ax.add_patch(plt.Rectangle((cx - ex / 2, lo[1]), ex, hi[1] - lo[1], color="tab:green", alpha=0.12,
                                label="region (lateral faces)"))
     ax.axhline(goal.height, color="tab:green", ls="--", lw=1, label="target height")
@@ -244,7 +244,7 @@ def fig_semi_infinite_cylinder():
         X, Y = np.meshgrid(x0 + g, y0 + g)
         ax.plot_surface(X, Y, np.full_like(X, cyl.top.offset), color="white", alpha=0.8, edgecolor="0.6")
         ax.bar3d(x0 - 0.03, y0 - 0.03, 0, 0.06, 0.06, cyl.top.offset - 0.03, color="tab:green", alpha=0.9)
-    c, e = goal.region.centre, goal.region.extents
+    c, e = goal.region.centre, goal.region.size
     ax.bar3d(c[0] - 0.03, c[1] - 0.03, 0, 0.06, 0.06, 0.05, color="tab:red")
     xs = [c[0] - e[0] / 2, c[0] + e[0] / 2]
     ys = [c[1] - e[1] / 2, c[1] + e[1] / 2]

@@ -25,7 +25,7 @@ PERSON = "person"
 WOOD, CLOTH, SKIN, JEANS = (0.45, 0.3, 0.18, 1), (0.25, 0.45, 0.7, 1), (0.93, 0.76, 0.62, 1), (0.2, 0.25, 0.4, 1)
 
 #: The person and the chair in the seat's frame (x: the direction the person faces, z up; m):
-#: (kind, size, centre, rgba); boxes by full extents, the head a sphere by its radius.
+#: (kind, size, centre, rgba); boxes by full sizes, the head a sphere by its radius.
 PERSON_LAYOUT = (
     ("box", (0.44, 0.44, 0.04), (0.0, 0.0, -0.02), WOOD),         # seat
     ("box", (0.04, 0.44, 0.50), (-0.22, 0.0, 0.25), WOOD),        # chair back
@@ -46,7 +46,7 @@ PERSON_LAYOUT = (
 
 @dataclass(frozen=True, eq=False)
 class Part:
-    """One primitive of a fixed body: ``kind`` "box" (``size`` = full extents) or "sphere"
+    """One primitive of a fixed body: ``kind`` "box" (``size`` = full sizes) or "sphere"
     (``size`` = (radius,)), its world ``pose`` (4x4) and colour ``rgba``."""
 
     body: str

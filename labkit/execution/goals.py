@@ -135,7 +135,7 @@ def free_region(scene: Scene, location: str, positions: dict, *, held: str | Non
     """
     loc = scene.location(location)
     x, y, z = loc.centre
-    room = np.array(loc.extents[:2]) - (footprint(scene.object(held).size) if held else 0.0)
+    room = np.array(loc.half_size[:2]) - (footprint(scene.object(held).size) if held else 0.0)
     room = np.maximum(room, params.d_safe + 0.01)
     lo, hi = np.array([x, y]) - room, np.array([x, y]) + room
     narrowest, d = params.d_safe + 0.005, params.d_safe
@@ -206,7 +206,7 @@ def grasp_height(scene: Scene, target: str, params: Params = Params()) -> float:
 def grip_axis(pose, size, hand_axis=None) -> np.ndarray:
     """The horizontal direction (3,) the fingers close along to grasp a box across its narrower side.
 
-    ``pose`` is the object's world pose (4x4), ``size`` its full extents. The fingers of
+    ``pose`` is the object's world pose (4x4), ``size`` its full sizes. The fingers of
     the hand close along its x axis (the thumb opposite the other two), so the controller's
     yaw term turns that axis parallel to this direction (either sign). For a square
     footprint (sides within 1 mm) either side will do: the one nearer ``hand_axis`` (the

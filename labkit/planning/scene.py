@@ -14,7 +14,7 @@ A scene file is TOML (read with :mod:`tomllib`), SI units throughout (m, kg, rad
 
 A location's ``centre`` is given on the table top (its z is the table-top height); its
 ``size`` is the full size of the region box standing on the table (the controller's
-keep-in box). Sizes are full edge lengths; :attr:`Location.extents` are half sizes.
+keep-in box). Sizes are full edge lengths; :attr:`Location.half_size` is half of it.
 The table top is ``table.centre[2] + table.size[2] / 2``.
 
 Loading checks every field and raises :class:`~labkit.errors.SceneError` naming it
@@ -86,7 +86,7 @@ class Box:
     rgba: tuple
 
     @property
-    def extents(self) -> tuple:
+    def half_size(self) -> tuple:
         """Half sizes (m)."""
         return tuple(s / 2 for s in self.size)
 
@@ -108,13 +108,13 @@ class Location:
     rgba: tuple
 
     @property
-    def extents(self) -> tuple:
+    def half_size(self) -> tuple:
         """Half sizes (m) of the region box."""
         return tuple(s / 2 for s in self.size)
 
     def box(self) -> tuple:
         """``(lo, hi)`` corners (3-tuples, m) of the region box (bottom on the table top)."""
-        (x, y, z), (hx, hy, _) = self.centre, self.extents
+        (x, y, z), (hx, hy, _) = self.centre, self.half_size
         return (x - hx, y - hy, z), (x + hx, y + hy, z + self.size[2])
 
 
@@ -446,7 +446,7 @@ def _validate(scene: Scene) -> None:
     if scene.robot.model not in MODELS:
         raise SceneError(f"robot.model: unknown model {scene.robot.model!r}; labkit has the kinematics of "
                          f"{', '.join(MODELS)}")
-    (tx, ty, _), (thx, thy, _) = scene.table.centre, scene.table.extents
+    (tx, ty, _), (thx, thy, _) = scene.table.centre, scene.table.half_size
     shoulder = scene.robot.shoulder
     reach = scene.robot.reach
     base = scene.robot.pose()

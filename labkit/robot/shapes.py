@@ -49,7 +49,7 @@ SEGMENT_RADIUS = (0.042, 0.042, 0.036, 0.034, 0.030, 0.030)
 
 @dataclass(frozen=True)
 class Shape:
-    """A primitive on a link: ``kind`` 'box' (size = full extents) or 'cylinder' (radius, length).
+    """A primitive on a link: ``kind`` 'box' (size = full sizes) or 'cylinder' (radius, length).
 
     ``pose`` is the 4x4 pose of the shape in its link frame (a cylinder's axis is its z).
     """

@@ -210,7 +210,7 @@ def snapshot(world, view: str = "overview", width: int = 640, height: int = 480)
     top = scene.table.top
     texts = []
     for loc in scene.locations:
-        u, v = cam.project([(loc.centre[0], loc.centre[1] - loc.extents[1] - 0.025, top)], width, height)[0]
+        u, v = cam.project([(loc.centre[0], loc.centre[1] - loc.half_size[1] - 0.025, top)], width, height)[0]
         texts.append((loc.name, (u, v)))
     u, v = cam.project([scene.inter], width, height)[0]
     texts.append(("inter", (u, v)))

@@ -55,7 +55,7 @@ REUSE = 1e-5
 
 
 def fcl_geometry(kind: str, size) -> fcl.CollisionGeometry:
-    """An fcl box (full extents), cylinder (radius, length; axis z) or sphere (radius)."""
+    """An fcl box (full sizes), cylinder (radius, length; axis z) or sphere (radius)."""
     if kind == "box":
         return fcl.Box(*map(float, size))
     if kind == "cylinder":
@@ -137,7 +137,7 @@ class _Cover:
 
     def bounds(self, T, parts_T, half, round_) -> np.ndarray:
         """Lower bounds (k, parts) on the distance of the k shapes at poses ``T`` to boxes of
-        half extents ``half`` (parts, 3) grown by ``round_`` (parts,) at ``parts_T``: from each
+        half sizes ``half`` (parts, 3) grown by ``round_`` (parts,) at ``parts_T``: from each
         covering sphere's centre to each box, less the sphere's radius, the smallest over a
         shape's spheres."""
         T = T[self.owner]
@@ -170,7 +170,7 @@ class ClearanceMonitor:
     parts : sequence of :class:`~labkit.execution.bodies.Part`
         the fixed bodies (table, walls, person), each body's parts one after the other.
     objects : dict
-        object name -> full extents (3,) of its box.
+        object name -> full sizes (3,) of its box.
     base : array (4, 4)
         world pose of the robot's base link (:data:`BASE_LINK`), which does not move.
 

@@ -173,7 +173,7 @@ class Executor:
         size = np.asarray(self.scene.object(d.name).size, float)
         corners = np.abs(T[:2, :2]) @ (size[:2] / 2)
         table = self.scene.table
-        (tx, ty, _), (hx, hy, _) = table.centre, table.extents
+        (tx, ty, _), (hx, hy, _) = table.centre, table.half_size
         x, y = T[0, 3], T[1, 3]
         if x - corners[0] < tx - hx or x + corners[0] > tx + hx or y - corners[1] < ty - hy or y + corners[1] > ty + hy:
             raise DisplaceError(f"{what}: refused: {d.name} would stand at ({x:.3f}, {y:.3f}) m, off the table "

@@ -21,7 +21,7 @@ def scene():
 
 def _ee_points(region, d_safe, n=21):
     """Where the controller keeps the end effector in ``region``: d_safe inside its lateral faces."""
-    (x, y, _), (sx, sy, _) = region.centre, region.extents
+    (x, y, _), (sx, sy, _) = region.centre, region.size
     xs = np.linspace(x - sx / 2 + d_safe, x + sx / 2 - d_safe, n)
     ys = np.linspace(y - sy / 2 + d_safe, y + sy / 2 - d_safe, n)
     return np.array([(a, b) for a in xs for b in ys])
@@ -33,7 +33,7 @@ def test_a_free_region_is_the_location_shrunk_by_what_the_hand_carries(scene):
     loc = scene.location("heat")
     half_diagonal = 0.5 * np.hypot(0.07, 0.07)
     assert region.centre[:2] == pytest.approx(loc.centre[:2])
-    assert region.extents[:2] == pytest.approx(np.array(loc.size[:2]) - 2 * half_diagonal)
+    assert region.size[:2] == pytest.approx(np.array(loc.size[:2]) - 2 * half_diagonal)
 
 
 def test_a_region_with_an_object_in_it_is_cut_to_its_free_part():
