@@ -98,12 +98,11 @@ class StudentResult:
 
 
 def default_checks() -> Path:
-    """``$LABKIT_CHECKS``, else the ``tests/checks`` folder of the labkit checkout."""
-    if os.environ.get("LABKIT_CHECKS"):
-        return Path(os.environ["LABKIT_CHECKS"])
-    import labkit
+    """The hidden checks: ``$LABKIT_CHECKS``, ``./tests/checks`` or the checkout's
+    (:func:`labkit.resources.course_dir`)."""
+    from labkit.resources import course_dir
 
-    return Path(labkit.__file__).resolve().parents[1] / "tests" / "checks"
+    return course_dir("checks")
 
 
 def last_lines(text: str, n: int = 6) -> str:
@@ -112,20 +111,10 @@ def last_lines(text: str, n: int = 6) -> str:
 
 
 def _defines(source: str, names) -> bool:
-    import ast
+    from labkit.grading.course import top_level_names
 
     tree = parse_cell(source)
-    if tree is None:
-        return False
-    defined = set()
-    for node in tree.body:
-        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
-            defined.add(node.name)
-        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
-            for t in node.targets if isinstance(node, ast.Assign) else [node.target]:
-                if isinstance(t, ast.Name):
-                    defined.add(t.id)
-    return set(names) <= defined
+    return tree is not None and set(names) <= top_level_names(tree)
 
 
 def exercise_cell(nb: dict, exercise_id: str, names) -> tuple[str | None, str]:

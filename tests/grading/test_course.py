@@ -12,6 +12,7 @@ import pytest
 from labkit.benchmarks.grading import cheat, references
 from labkit.grading import checks as checks_api
 from labkit.grading import grade, release
+from labkit.grading.course import bound_names
 from labkit.grading.release import cell_source, exercise_of, release_notebook
 
 pytestmark = pytest.mark.xdist_group("course-class")  # one worker grades the class once
@@ -60,22 +61,6 @@ def test_every_exercise_of_the_course_has_hidden_checks_and_no_check_is_stale():
             assert targets <= names, f"{prep.exercise.id}: checks grade {sorted(targets - names)}, not in names"
 
 
-def _bound_names(tree) -> set:
-    bound = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Name) and isinstance(node.ctx, (ast.Store, ast.Del)):
-            bound.add(node.id)
-        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
-            bound.add(node.name)
-        elif isinstance(node, ast.arg):
-            bound.add(node.arg)
-        elif isinstance(node, (ast.Import, ast.ImportFrom)):
-            bound |= {(a.asname or a.name).split(".")[0] for a in node.names}
-        elif isinstance(node, ast.ExceptHandler) and node.name:
-            bound.add(node.name)
-    return bound
-
-
 @pytest.mark.parametrize("notebook", sorted(course_exercises()) or ["(no notebook has exercises yet)"])
 def test_exercise_cells_follow_the_conventions(notebook):
     """Self-contained exercise cells; later cells never use the student's names; the
@@ -91,7 +76,7 @@ def test_exercise_cells_follow_the_conventions(notebook):
             continue
         tree = ast.parse(cell_source(cell))
         free = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
-        free -= _bound_names(tree) | set(dir(builtins))
+        free -= bound_names(tree) | set(dir(builtins))
         if free:
             problems.append(f"cell {i} ({meta['exercise']}) uses names it does not define: {sorted(free)}")
         following = nb["cells"][i + 1].get("metadata", {}).get("labkit", {}) if i + 1 < len(nb["cells"]) else {}
@@ -111,7 +96,7 @@ def test_exercise_cells_follow_the_conventions(notebook):
                                     f"{meta['exercise']}, without the visible-check metadata "
                                     f"{{\"labkit\": {{\"check\": \"{meta['exercise']}\"}}}} (other later "
                                     f"cells should use labkit's reference)")
-            names -= _bound_names(t)  # rebound (e.g. imported from labkit) from here on
+            names -= bound_names(t)  # rebound (e.g. imported from labkit) from here on
     released = release_notebook(nb, notebook)
     first = next(i for i, c in enumerate(nb["cells"]) if exercise_of(c))
     assert released["cells"][:first] == nb["cells"][:first], "the release changed cells before the first exercise"
