@@ -362,6 +362,9 @@ class Executor:
             image = self.closeups(self.world.link_pose("jaco_link_6"), self.poses[target][:3, 3])
             self.recorder.closeups.append((record.index, target, image))
         if not holds(contacts):
+            if self.pending and self.replanning:   # taken away while the fingers closed: open them, replan
+                self._move_fingers(np.zeros(3), record.index, support)
+                raise Interrupted
             touching = [FINGERS[k] for k, c in enumerate(contacts) if c is not None]
             raise SimulationError(f"{where}: the fingers closed without holding {target} "
                                   f"(touching: {', '.join(touching) or 'none'}); it is not between them")

@@ -175,3 +175,14 @@ def test_a_displacement_into_the_target_region_is_recovered_from():
     assert report["success"], report["failure_reasons"]
     assert report["events"][0]["from"] == "prep" and report["events"][0]["to"] == "heat"
     assert ("meat", "heat") == run.replans[0].plan.moved()[0][:2]
+
+
+def test_an_object_taken_from_between_the_closing_fingers():
+    # control step 1069: the fingers are closing on the meat at prep when a person takes it to cool
+    run = run_task(None, "E meat@heat", moves=["meat:cool@1069"], progress=False)
+    report = run.report
+    assert report["success"], report["failure_reasons"]
+    grasp = report["steps"][1]
+    assert (grasp["action"], grasp["status"]) == ("GRASP", "interrupted") and grasp["grasp"]["finger_contacts"] < 2
+    assert run.execution.fingers[run.replans[0].step - 1].max() == 0.0     # opened again before replanning
+    assert run.replans[0].start.ee == "prep" and ("meat", "cool", "heat") in run.replans[0].plan.moved()
