@@ -252,6 +252,16 @@ def fig_semi_infinite_cylinder():
         ax.plot([x, x], ys, [0.001, 0.001], color="tab:red", lw=1)
     for y in ys:
         ax.plot(xs, [y, y], [0.001, 0.001], color="tab:red", lw=1)
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    ax.legend(handles=[Patch(color="tab:purple", alpha=0.35, label="forbidden zone: within the radius, below the cut"),
+                       Patch(fc="white", ec="0.6", label="cutting plane (the object's top + margin)"),
+                       Line2D([], [], color="tab:pink", lw=2, label="cylinder axis (a vertical line)"),
+                       Patch(color="tab:green", label="objects not manipulated"),
+                       Patch(color="tab:red", label="the manipulated object"),
+                       Line2D([], [], color="tab:red", lw=1, label="target region (its lateral faces)")],
+              loc="upper left", fontsize=7, framealpha=0.9)
     ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", xlim=(-0.35, 0.25), ylim=(-0.6, -0.2), zlim=(0, 0.3),
            title="forbidden: within the radius AND below the cutting plane")
     ax.view_init(elev=22, azim=-60)
@@ -278,6 +288,7 @@ def fig_cylinder_switch():
     ax.legend(handles, ["no row", "side row on (below top)", "top row on (within radius)", "both (inside)"],
               fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     ax.set(aspect="equal", xlabel="x (m)", ylabel="z (m)", title="semi-infinite cylinder: the switch of eq. (6)")
+    fig.subplots_adjust(left=0.1, right=0.6)   # room for the legend beside the axes
     return fig
 
 

@@ -152,15 +152,20 @@ def small_product_figure():
     product = Product(scene, dfa, "unit", prune_sinks=False)
     P = explicit_product(product)
     p0 = product.initial()
-    pos = nx.kamada_kawai_layout(P)
-    fig, ax = plt.subplots(figsize=(9, 6))
+    depth = nx.single_source_shortest_path_length(P, p0)   # column k: the nodes k edges from p0
+    columns = {}
+    for p in sorted(P, key=str):
+        columns.setdefault(depth[p], []).append(p)
+    pos = {p: (k, i - (len(col) - 1) / 2) for k, col in columns.items() for i, p in enumerate(col)}
+    fig, ax = plt.subplots(figsize=(14, 4.5))
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.02, top=0.9)
     short = {"MOVE": "MV", "GRASP": "GR", "HOLD": "HD", "PLACE": "PL"}
     labels = {p: f"{short[p[0].action]} {p[0].ee}\n{p[0].arrangement[0]} z{p[1]}" for p in P}
     colours = ["#9fd49f" if product.is_accepting(p) else ("#f6d28b" if p == p0 else "#dde8f6") for p in P]
-    nx.draw_networkx(P, pos, ax=ax, labels=labels, node_color=colours, node_size=1300, font_size=6,
+    nx.draw_networkx(P, pos, ax=ax, labels=labels, node_color=colours, node_size=1100, font_size=6,
                      edgecolors="k", arrowsize=10)
-    ax.set_title(f"P = R × A_φ for one object, locations a, b; φ = E o0@b: {P.number_of_nodes()} nodes "
-                 "(orange: p0, green: accepting)", fontsize=9)
+    ax.set_title(f"P = R × A_φ for one object, locations a, b; φ = E o0@b: {P.number_of_nodes()} nodes, "
+                 "columns by the number of edges from p0 (orange: p0, green: accepting, blue: not yet)", fontsize=9)
     ax.axis("off")
     return fig
 
