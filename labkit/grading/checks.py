@@ -208,6 +208,47 @@ def unordered(got, expected) -> str | None:
     return None
 
 
+def same_motions(got, expected, tol: float = 1e-7) -> str | None:
+    """A comparer for designed constraint rows: ``got = (W, w)`` must allow, within the
+    bounds, exactly the velocities that ``expected = (W_ref, w_ref, lower, upper)`` allows
+    (``W x <= w``): no velocity the reference forbids, none it allows forbidden. Any
+    equivalent rows pass (scaled, reordered, redundant). Each inclusion is one linear
+    program per row (eq. 3 rows are half-spaces, their sets polytopes).
+
+    >>> ref = ([[1.0, 0.0]], [0.5], [-1.0, -1.0], [1.0, 1.0])
+    >>> same_motions(([[2.0, 0.0], [1.0, 0.0]], [1.0, 0.6]), ref) is None
+    True
+    >>> same_motions(([[1.0, 0.0]], [0.7]), ref)
+    'allows a velocity that the constraint forbids'
+    """
+    import numpy as np
+    from scipy.optimize import linprog
+
+    W_ref, w_ref, lower, upper = (np.asarray(v, dtype=float) for v in expected)
+    W_ref = W_ref.reshape(len(w_ref), -1)
+    try:
+        W, w = np.asarray(got[0], dtype=float), np.asarray(got[1], dtype=float).reshape(-1)
+        W = W.reshape(len(w), -1) if W.size else W.reshape(0, W_ref.shape[1])
+    except (TypeError, ValueError, IndexError):
+        return f"returned {describe(got)}, not a pair (W, w) of a (k, n) array and a (k,) array"
+    if W.shape != (len(w), W_ref.shape[1]) or not (np.isfinite(W).all() and np.isfinite(w).all()):
+        return f"returned W of shape {W.shape} and w of shape {w.shape}, expected finite (k, {W_ref.shape[1]}) and (k,)"
+    bounds = list(zip(lower, upper))
+
+    def exceeds(rows, values, A, b):   # does max over {A x <= b, bounds} of some row x exceed its value?
+        for row, value in zip(rows, values):
+            r = linprog(-row, A_ub=A if len(b) else None, b_ub=b if len(b) else None, bounds=bounds)
+            if r.status == 0 and -r.fun > value + tol * (1.0 + np.abs(row).sum() + abs(value)):
+                return True
+        return False
+
+    if exceeds(W_ref, w_ref, W, w):
+        return "allows a velocity that the constraint forbids"
+    if exceeds(W, w, W_ref, w_ref):
+        return "forbids a velocity that the constraint allows"
+    return None
+
+
 def _word(word) -> str:
     return "[" + ", ".join("{" + ", ".join(sorted(letter)) + "}" for letter in word) + "]"
 

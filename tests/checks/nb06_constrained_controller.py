@@ -8,7 +8,7 @@ import numpy as np
 from labkit.control.geometry import Plane
 from labkit.control.qp import solve_eq2
 from labkit.control.vfi import plane_rows
-from labkit.grading.checks import close, describe, each, exercise, raises
+from labkit.grading.checks import close, describe, each, exercise, raises, same_motions
 
 NOTEBOOK = "06_constrained_controller.ipynb"
 
@@ -24,7 +24,7 @@ def unit(rng):
     return v / np.linalg.norm(v)
 
 
-@exercise("06-assemble", points=2, reference={"assemble_plane_rows": "labkit.control.vfi:plane_rows"},
+@exercise("06-assemble", points=1, reference={"assemble_plane_rows": "labkit.control.vfi:plane_rows"},
           forbid=["labkit.control.vfi:region_rows"])
 def assemble(rng):
     f, tol = "assemble_plane_rows", close(atol=1e-9, rtol=1e-9)
@@ -92,7 +92,7 @@ def plainly_solvable(J, x_tilde, W, w, eta, lam, qd_max) -> bool:
     return problem.status == cp.OPTIMAL
 
 
-@exercise("06-qp", points=3, reference={"solve_qp": "labkit.control.qp:solve_eq2"},
+@exercise("06-qp", points=2, reference={"solve_qp": "labkit.control.qp:solve_eq2"},
           forbid=["labkit.control.qp:CvxpyQP", "labkit.control.qp:OsqpQP", "labkit.control.controller:Controller"])
 def qp(rng):
     f = "solve_qp"
@@ -117,3 +117,61 @@ def qp(rng):
                  [-0.5, -0.5], 1.0, 0.1, [1.0, 1.0], error=ValueError)
     yield raises("a row beyond the velocity limits: infeasible", f, [[0.0, 1.0]], [0.0], [[1.0, 0.0]],
                  [-2.0], 1.0, 0.01, [1.0, 1.0], error=ValueError)
+
+
+def link_ends_rows(q, link, normal, offset, d_safe, eta):
+    """Eq. (3) at the two ends of a planar link and the velocity limits: the motions that keep
+    every point of the straight link safe (the distance is affine along it)."""
+    from labkit.robot import planar
+
+    arm = planar()
+    frames, n = arm.frames(q), np.asarray(normal, dtype=float)
+    ends = [frames[e][:3, 3] for e in (link - 1, link)]
+    W = [-n @ arm.jacobian(q, point=p, link=link)[:3] for p in ends]
+    return np.array(W), np.array([eta * (n @ p - offset - d_safe) for p in ends]), -arm.qd_max, arm.qd_max
+
+
+def closed_loop_states(shelf, every: int = 40):
+    """States of the planar arm's runs to the notebook's goal: the paper's end-effector-only
+    controller (link 2 dips below the shelf) and labkit's with the shelf's rows for link 2."""
+    from labkit.control import Controller, viz
+    from labkit.control.qp import QP
+    from labkit.robot import planar
+
+    arm, goal, states = planar(), viz.planar_goal(), []
+    for with_rows in (False, True):
+        ctl = Controller(arm, eta=2.0, lam=0.01, d_safe=0.02, point_down=False, max_approach=0.3,
+                         points=arm.points if with_rows else ())
+        q = viz.PLANAR_Q0.copy()
+        for k in range(600):
+            qp, _ = ctl.assemble(q, goal)
+            if with_rows:
+                W, w, *_ = link_ends_rows(q, 2, *shelf, 0.02, 2.0)
+                qp = QP(qp.A, qp.b, qp.lam, np.vstack([qp.W, W]), np.concatenate([qp.w, w]), qp.lower, qp.upper)
+            if k % every == 0:
+                states.append(q.copy())
+            sol = ctl.solve(qp)
+            q = q + 0.01 * (sol.x if sol.status == "optimal" else 0.0)
+    return states
+
+
+@exercise("06-link-shelf", points=2)
+def link_shelf(rng):
+    """A design graded by what the rows allow (labkit.grading.checks.same_motions): exactly the
+    joint velocities with which no point of the link approaches the plane faster than eq. (3)."""
+    from labkit.robot import planar
+
+    f, shelf = "link_shelf_rows", ((0.0, 0.0, 1.0), 0.34)
+    runs = [(q, 2, *shelf, 0.02, 2.0) for q in closed_loop_states(shelf)]
+    yield each("the notebook's shelf and link 2, along closed-loop runs (above and below the shelf)", f, runs,
+               expect=[link_ends_rows(*a) for a in runs], compare=same_motions, weight=2)
+    arm, randoms = planar(), []
+    while len(randoms) < 24:
+        q, link = arm.random_q(rng), int(rng.integers(1, 4))
+        normal = unit(rng)
+        normal[1] = 0.0                       # planes across the arm's x-z plane
+        normal /= np.linalg.norm(normal)
+        offset = float(rng.uniform(-0.6, -0.05))   # the base (frame 0, the origin) stays on the allowed side
+        randoms.append((q, link, tuple(normal), offset, float(rng.uniform(0.0, 0.05)), float(rng.uniform(0.5, 8.0))))
+    yield each("random states, links 1-3, tilted planes, d_safe and eta", f, randoms,
+               expect=[link_ends_rows(*a) for a in randoms], compare=same_motions, weight=2)

@@ -206,6 +206,15 @@ WRONG = {
         "an infeasible problem answered with zeros": [
             ('        raise ValueError(f"eq. (2) not solved: {problem.status}")', "        return np.zeros(J.shape[1])")],
     },
+    "06-link-shelf": {
+        "only the link's far end": [("    for end in (link - 1, link):", "    for end in (link,):")],
+        "only the link's near end": [("    for end in (link - 1, link):", "    for end in (link - 1,):")],
+        "the end effector's Jacobian for every point": [
+            ("J_t = arm.jacobian(q, point=p, link=link)[:3]", "J_t = arm.jacobian(q)[:3]")],
+        "the safe distance forgotten": [
+            ("w.append(eta * (normal @ p - offset - d_safe))", "w.append(eta * (normal @ p - offset))")],
+        "the rows' sign flipped": [("W.append(-normal @ J_t)", "W.append(normal @ J_t)")],
+    },
     "07-phases": {
         "a move to inter at the travel height": [
             ('return [("reach", "inter" if ee == "inter" else "travel")]', 'return [("reach", "travel")]')],
@@ -272,6 +281,8 @@ TRIVIAL = {
                            "    return np.zeros((2, len(J_D))), np.zeros(2)\n"),
     "06-assemble": "def assemble_plane_rows(p, J_t, planes, d_safe, eta):\n    return None\n",
     "06-qp": "import numpy as np\n\n\ndef solve_qp(J, x_tilde, W, w, eta, lam, qd_max):\n    return np.zeros(len(qd_max))\n",
+    "06-link-shelf": ("import numpy as np\n\n\ndef link_shelf_rows(q, link, normal, offset, d_safe, eta):\n"
+                      "    return np.zeros((0, 3)), np.zeros(0)\n"),
     "07-phases": "def step_phases(action, ee):\n    return None\n",
     "07-own-task": 'serve_then_pen = "true"\n',
 }
