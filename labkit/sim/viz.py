@@ -106,7 +106,8 @@ def plot_reactivity(run, scene=None):
     fig, ax = plt.subplots(figsize=(5.6, 5))
     loc = scene.location(scene.initial[d["object"]])
     (x0, y0, _), (x1, y1, _) = loc.box()
-    ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, color=loc.rgba[:3], alpha=0.35, lw=0))
+    ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, color=loc.rgba[:3], alpha=0.35, lw=0,
+                               label=f"location {loc.name} (label {scene.label_of(loc.name)})"))
     w, h = obj.size[:2]
     ax.add_patch(plt.Rectangle((start[0] - w / 2, start[1] - h / 2), w, h, fill=False, ls="--", ec="0.3",
                                label=f"{d['object']} where the plan put it"))
