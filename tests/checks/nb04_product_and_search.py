@@ -47,7 +47,7 @@ def reference_product(p, dfa, scene):
     return [(tuple(w), z) for (w, z), _ in product.successors((Node(*p[0]), p[1]))]
 
 
-@exercise("04-product-successors", points=3,
+@exercise("04-product-successors", points=2,
           reference={"product_successors": "labkit.planning.product:Product"},
           forbid=["labkit.planning.product:explicit_product", "labkit.planning.product:explicit_search"])
 def product_successors(rng):
@@ -116,7 +116,7 @@ def random_graph(rng, n, integer=True, names=int):
     return adjacency
 
 
-@exercise("04-search", points=3, reference={"shortest_path": "labkit.planning.search:best_first"},
+@exercise("04-search", points=2, reference={"shortest_path": "labkit.planning.search:best_first"},
           forbid=["labkit.planning.product:explicit_search"])
 def search(rng):
     f = "shortest_path"
@@ -198,3 +198,60 @@ def extraction(rng):
                expect=[reference_narrate(*p) for p in first.values()])
     yield each("every step of a random walk in the paper's scene (and the start)", "narrate_step", pairs,
                expect=[reference_narrate(*p) for p in pairs], weight=2)
+
+
+# --------------------------------------------------------------------------- a designed heuristic
+def heuristic_instance(scene, formula):
+    """The arguments (every node of the product, the DFA, objects, labels) and what the comparer
+    needs: the true remaining cost of every node that can reach acceptance (Dijkstra backwards),
+    the product, and the nodes A* expands with the DFA distance."""
+    import networkx as nx
+
+    dfa = to_dfa(scene.resolve_task(formula), exclusive=scene.exclusive_groups())
+    product = Product(scene, dfa, "unit")
+    graph = explicit_product(product)
+    nodes = sorted(((tuple(v), z) for v, z in graph.nodes), key=repr)
+    true = {(tuple(v), z): c for (v, z), c in nx.multi_source_dijkstra_path_length(
+        graph.reverse(copy=False), [p for p in graph if product.is_accepting(p)]).items()}
+    baseline = best_first(product.initial(), product.successors, product.is_accepting,
+                          heuristic=product.heuristic("distance")).expanded
+    return (nodes, dfa, scene.object_names, scene.label_map), (nodes, true, product, baseline)
+
+
+def admissible_and_better(got, expected):
+    """Never above the true remaining cost at any node, and A* with it expands fewer nodes than
+    with the DFA distance (any admissible design that is better passes)."""
+    nodes, true, product, baseline = expected
+    if not isinstance(got, (list, tuple)) or len(got) != len(nodes):
+        return f"returned {describe(got)}, not a list of {len(nodes)} numbers"
+    try:
+        table = {p: float(h) for p, h in zip(nodes, got)}
+    except (TypeError, ValueError):
+        return f"returned {describe(got)}, whose items are not all numbers"
+    if any(math.isnan(h) or h < 0 for h in table.values()):
+        return "returned a negative or NaN bound"
+    over = sum(table[p] > c + 1e-9 for p, c in true.items())
+    if over:
+        return f"returned bounds above the true remaining cost at {over} of {len(true)} nodes (not admissible)"
+    h = (lambda p: table[(tuple(p[0]), p[1])])  # noqa: E731
+    expanded = best_first(product.initial(), product.successors, product.is_accepting, heuristic=h).expanded
+    if expanded >= baseline:
+        return f"is admissible, but A* expands {expanded} nodes with it, with the DFA distance {baseline}"
+    return None
+
+
+HEURISTIC_TASKS = ("E(o1@c & X E o0@b)", "E(o0@b & o1@c)", "E(o0@c & X X o1@a)", "E(o1@a & X E(o0@c & X E o1@a))")
+
+
+@exercise("04-heuristic", points=2,
+          forbid=["labkit.planning.product:Product", "labkit.planning.product:relaxed_distances",
+                  "labkit.planning.product:explicit_product"])
+def heuristic(rng):
+    f = "better_heuristic"
+    for (n, k), tasks, weight in (((2, 3), HEURISTIC_TASKS, 1), ((2, 4), HEURISTIC_TASKS + ("E o0@b & E o1@a",), 2),
+                                  ((3, 4), HEURISTIC_TASKS + ("E o0@b & E o1@a",), 1)):
+        scene = make_scene(n, k, labels=["a", "b", "c", "d"][:k])
+        instances = [heuristic_instance(scene, task) for task in tasks]
+        yield each(f"every node of the products of {len(tasks)} tasks, {n} objects and {k} locations: admissible, "
+                   f"fewer nodes expanded than with the DFA distance", f, [a for a, _ in instances],
+                   expect=[want for _, want in instances], compare=admissible_and_better, weight=weight)

@@ -159,6 +159,13 @@ WRONG = {
         "PLACE narrates the (empty) held slot of the new node": [
             ('return f"PLACE {previous[2]} at {ee}"', 'return f"PLACE {held} at {ee}"')],
     },
+    "04-heuristic": {
+        "twice the DFA distance": [("        out.append(max(d, 0 if k == 0 else 1 + 3 * (k - 1)))", "        out.append(2 * d)")],
+        "the first change counted three edges away too": [("1 + 3 * (k - 1)", "3 * k")],
+        "the DFA distance alone": [("        out.append(max(d, 0 if k == 0 else 1 + 3 * (k - 1)))", "        out.append(d)")],
+        "several objects moved in one change": [
+            ("[1 + changes[dfa.step(z, m), m] for m in moved(l)]", "[1 + changes[dfa.step(z, m), m] for m in letters if m != l]")],
+    },
     "05-plane-distance": {
         "the Jacobian's sign flipped": [
             ("return d, normal @ np.asarray(J_t, dtype=float)", "return d, -normal @ np.asarray(J_t, dtype=float)")],
@@ -275,6 +282,7 @@ TRIVIAL = {
     "04-search": "def shortest_path(start, successors, is_goal):\n    return None, None\n",
     "04-plan-extraction": ("def extract_path(parent, goal):\n    return [goal]\n\n\n"
                            "def narrate_step(previous, node):\n    return None\n"),
+    "04-heuristic": "def better_heuristic(nodes, dfa, objects, labels):\n    return [0] * len(nodes)\n",
     "05-plane-distance": "def plane_distance_jacobian(p, J_t, normal, offset):\n    return None\n",
     "05-line-distance": "def line_distance_jacobian(p, J_t, point, direction):\n    return None\n",
     "05-cylinder-switch": ("import numpy as np\n\n\ndef cylinder_switch_rows(D, J_D, R2, d_top, J_top, eta):\n"

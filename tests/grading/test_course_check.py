@@ -88,7 +88,8 @@ def test_the_command_exits_1_and_prints_each_problem(course, capsys):
     edit(course, "07_pick_and_place.ipynb", lambda nb: nb["cells"][first_exercise(nb) + 1].update(metadata={}))
     assert main(["course", "check", "--notebooks", str(course / "notebooks"), "--checks", str(course / "checks")]) == 1
     out = capsys.readouterr()
-    assert "07_pick_and_place.ipynb cell 6: the cell right after exercise 07-phases" in out.out
+    check_cell = first_exercise(json.loads((course / "notebooks" / "07_pick_and_place.ipynb").read_text())) + 1
+    assert f"07_pick_and_place.ipynb cell {check_cell}: the cell right after exercise 07-phases" in out.out
     assert "2 problem(s)" in out.err  # the untagged check cell also reads the student's answer
     assert main(["course", "check", "--notebooks", str(course / "nowhere")]) == 2
     assert "notebooks folder" in capsys.readouterr().err
