@@ -208,6 +208,32 @@ def unordered(got, expected) -> str | None:
     return None
 
 
+def _rows(got, n: int):
+    """``got = (W, w)`` as float arrays (k, n) and (k,), or a message saying what it is instead."""
+    import numpy as np
+
+    try:
+        W, w = np.asarray(got[0], dtype=float), np.asarray(got[1], dtype=float).reshape(-1)
+        W = W.reshape(len(w), -1) if W.size else W.reshape(0, n)
+    except (TypeError, ValueError, IndexError):
+        return f"returned {describe(got)}, not a pair (W, w) of a (k, n) array and a (k,) array"
+    if W.shape != (len(w), n) or not (np.isfinite(W).all() and np.isfinite(w).all()):
+        return f"returned W of shape {W.shape} and w of shape {w.shape}, expected finite (k, {n}) and (k,)"
+    return W, w
+
+
+def _exceeds(rows, values, A, b, bounds, tol: float) -> bool:
+    """Does some x with ``A x <= b`` within ``bounds`` give ``row x > value`` for one of ``rows``? (one LP each)"""
+    import numpy as np
+    from scipy.optimize import linprog
+
+    for row, value in zip(rows, values):
+        r = linprog(-np.asarray(row), A_ub=A if len(b) else None, b_ub=b if len(b) else None, bounds=bounds)
+        if r.status == 0 and -r.fun > value + tol * (1.0 + np.abs(row).sum() + abs(value)):
+            return True
+    return False
+
+
 def same_motions(got, expected, tol: float = 1e-7) -> str | None:
     """A comparer for designed constraint rows: ``got = (W, w)`` must allow, within the
     bounds, exactly the velocities that ``expected = (W_ref, w_ref, lower, upper)`` allows
@@ -222,30 +248,47 @@ def same_motions(got, expected, tol: float = 1e-7) -> str | None:
     'allows a velocity that the constraint forbids'
     """
     import numpy as np
-    from scipy.optimize import linprog
 
     W_ref, w_ref, lower, upper = (np.asarray(v, dtype=float) for v in expected)
     W_ref = W_ref.reshape(len(w_ref), -1)
-    try:
-        W, w = np.asarray(got[0], dtype=float), np.asarray(got[1], dtype=float).reshape(-1)
-        W = W.reshape(len(w), -1) if W.size else W.reshape(0, W_ref.shape[1])
-    except (TypeError, ValueError, IndexError):
-        return f"returned {describe(got)}, not a pair (W, w) of a (k, n) array and a (k,) array"
-    if W.shape != (len(w), W_ref.shape[1]) or not (np.isfinite(W).all() and np.isfinite(w).all()):
-        return f"returned W of shape {W.shape} and w of shape {w.shape}, expected finite (k, {W_ref.shape[1]}) and (k,)"
+    rows = _rows(got, W_ref.shape[1])
+    if isinstance(rows, str):
+        return rows
+    W, w = rows
     bounds = list(zip(lower, upper))
-
-    def exceeds(rows, values, A, b):   # does max over {A x <= b, bounds} of some row x exceed its value?
-        for row, value in zip(rows, values):
-            r = linprog(-row, A_ub=A if len(b) else None, b_ub=b if len(b) else None, bounds=bounds)
-            if r.status == 0 and -r.fun > value + tol * (1.0 + np.abs(row).sum() + abs(value)):
-                return True
-        return False
-
-    if exceeds(W_ref, w_ref, W, w):
+    if _exceeds(W_ref, w_ref, W, w, bounds, tol):
         return "allows a velocity that the constraint forbids"
-    if exceeds(W, w, W_ref, w_ref):
+    if _exceeds(W, w, W_ref, w_ref, bounds, tol):
         return "forbids a velocity that the constraint allows"
+    return None
+
+
+def respects_vfi(got, expected, tol: float = 1e-7) -> str | None:
+    """A comparer for designed VFI rows of one distance: ``expected = (J_d, d_tilde, eta,
+    lower, upper)``. Safe: every velocity ``got = (W, w)`` allows within the bounds has
+    ``J_d x >= -eta d_tilde`` (eq. 3). Not blocking: where ``d_tilde >= 0``, every velocity
+    with ``J_d x >= 0`` (not approaching) is allowed. Rows on another, smooth function of
+    the distance (its square) pass as long as they are both.
+
+    >>> vfi = ([1.0, 0.0], 0.1, 2.0, [-1.0, -1.0], [1.0, 1.0])   # d_dot = x_1 >= -0.2
+    >>> respects_vfi(([[-1.0, 0.0]], [0.1]), vfi) is None            # d_dot >= -0.1: safe, not blocking
+    True
+    >>> respects_vfi(([[-1.0, 0.0]], [0.3]), vfi)
+    'allows a velocity with which the distance shrinks faster than eq. (3) permits'
+    """
+    import numpy as np
+
+    J_d, d_tilde, eta, lower, upper = expected
+    J_d = np.asarray(J_d, dtype=float).reshape(-1)
+    rows = _rows(got, len(J_d))
+    if isinstance(rows, str):
+        return rows
+    W, w = rows
+    bounds = list(zip(lower, upper))
+    if _exceeds([-J_d], [eta * d_tilde], W, w, bounds, tol):
+        return "allows a velocity with which the distance shrinks faster than eq. (3) permits"
+    if d_tilde >= 0 and _exceeds(W, w, [-J_d], [0.0], bounds, tol):
+        return "forbids a velocity that does not approach the obstacle, at a safe point"
     return None
 
 

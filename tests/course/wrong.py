@@ -199,6 +199,12 @@ WRONG = {
             ("W[0], w[0] = -J_D, eta * (D - R2)", "W[0], w[0] = J_D, eta * (D - R2)"),
             ("W[1], w[1] = -J_top, eta * d_top", "W[1], w[1] = J_top, eta * d_top")],
     },
+    "05-sphere-row": {
+        "the factor 2 of the squared distance forgotten": [("(-2.0 * r @ np.asarray(J_t", "(-r @ np.asarray(J_t")],
+        "the safe distance forgotten": [("    safe = radius + d_safe\n", "    safe = radius\n")],
+        "the row's sign flipped": [("(-2.0 * r @ np.asarray(J_t", "(2.0 * r @ np.asarray(J_t")],
+        "the squared distance against the plain safe distance": [("eta * (r @ r - safe ** 2)", "eta * (r @ r - safe)")],
+    },
     "06-assemble": {
         "the rows' sign flipped": [("return -normals @ J_t,", "return normals @ J_t,")],
         "the safe distance forgotten": [("eta * (normals @ p - offsets - d_safe)", "eta * (normals @ p - offsets)")],
@@ -287,6 +293,8 @@ TRIVIAL = {
     "05-line-distance": "def line_distance_jacobian(p, J_t, point, direction):\n    return None\n",
     "05-cylinder-switch": ("import numpy as np\n\n\ndef cylinder_switch_rows(D, J_D, R2, d_top, J_top, eta):\n"
                            "    return np.zeros((2, len(J_D))), np.zeros(2)\n"),
+    "05-sphere-row": ("import numpy as np\n\n\ndef sphere_rows(p, J_t, centre, radius, d_safe, eta):\n"
+                      "    return np.zeros((0, np.shape(J_t)[1])), np.zeros(0)\n"),
     "06-assemble": "def assemble_plane_rows(p, J_t, planes, d_safe, eta):\n    return None\n",
     "06-qp": "import numpy as np\n\n\ndef solve_qp(J, x_tilde, W, w, eta, lam, qd_max):\n    return np.zeros(len(qd_max))\n",
     "06-link-shelf": ("import numpy as np\n\n\ndef link_shelf_rows(q, link, normal, offset, d_safe, eta):\n"
