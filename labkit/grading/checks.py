@@ -292,6 +292,37 @@ def respects_vfi(got, expected, tol: float = 1e-7) -> str | None:
     return None
 
 
+def free_spot(got, expected, tol: float = 1e-9) -> str | None:
+    """A comparer for a place spot in a region with other objects in it (§3.2 PLACE:
+    the goal is a region, not a pose): ``expected = (region, footprint, others, margin,
+    exists)`` with ``region = (cx, cy, hx, hy)``, ``footprint = (fx, fy)`` and each other
+    object ``(x, y, ox, oy)`` (centres and half sizes, m). Where a spot ``exists``, ``got``
+    is an ``(x, y)`` at which the footprint lies in the region and at least ``margin`` from
+    every other object along x or y; where none exists, ``got`` is None.
+
+    >>> problem = ((0.0, 0.0, 0.1, 0.1), (0.02, 0.02), [(0.0, 0.0, 0.03, 0.03)], 0.01, True)
+    >>> free_spot((0.07, 0.0), problem) is None, free_spot((0.0, 0.0), problem)
+    (True, '(0.0, 0.0) puts it 0.06 m too close to the object at (0.0, 0.0) (0.01 m apart needed)')
+    """
+    (cx, cy, hx, hy), (fx, fy), others, margin, exists = expected
+    if got is None:
+        return "is None, but the region has a free spot" if exists else None
+    if not exists:
+        return f"is {describe(got, 60)}, but no spot is free: the answer is None"
+    try:
+        x, y = (float(v) for v in got)
+    except (TypeError, ValueError):
+        return f"is {describe(got, 60)}, not an (x, y) pair or None"
+    if not (abs(x - cx) <= hx - fx + tol and abs(y - cy) <= hy - fy + tol):
+        return f"{describe(got, 60)} puts the object partly outside the region"
+    for ox, oy, gx, gy in others:
+        short = min(fx + gx + margin - abs(x - ox), fy + gy + margin - abs(y - oy))
+        if short > tol:
+            return (f"{describe(got, 60)} puts it {round(short, 6)} m too close to the object at "
+                    f"({ox}, {oy}) ({margin} m apart needed)")
+    return None
+
+
 def _word(word) -> str:
     return "[" + ", ".join("{" + ", ".join(sorted(letter)) + "}" for letter in word) + "]"
 

@@ -240,6 +240,24 @@ WRONG = {
             ('    if action not in ("GRASP", "PLACE"):\n        raise ValueError(f"unknown action {action!r}")\n'
              '    if ee == "inter":\n        raise ValueError(f"{action} happens at a location, not at inter")\n', "")],
     },
+    "07-place-spot": {
+        "a grid of trial points (misses narrow slots)": [
+            ("    xs = sorted({lo_x, *(b for _, b, _, _ in boxes)})\n    ys = sorted({lo_y, *(d for _, _, _, d in boxes)})",
+             "    xs = [lo_x + (hi_x - lo_x) * k / 10 for k in range(11)]\n"
+             "    ys = [lo_y + (hi_y - lo_y) * k / 10 for k in range(11)]")],
+        "the footprint forgotten at the region's edges": [
+            ("lo_x, hi_x, lo_y, hi_y = cx - hx + fx, cx + hx - fx, cy - hy + fy, cy + hy - fy",
+             "lo_x, hi_x, lo_y, hi_y = cx - hx, cx + hx, cy - hy, cy + hy")],
+        "the footprint forgotten around the others (only the centre kept out)": [
+            ("boxes = [(x - fx - ox - margin, x + fx + ox + margin, y - fy - oy - margin, y + fy + oy + margin)",
+             "boxes = [(x - ox - margin, x + ox + margin, y - oy - margin, y + oy + margin)")],
+        "the margin forgotten": [
+            ("boxes = [(x - fx - ox - margin, x + fx + ox + margin, y - fy - oy - margin, y + fy + oy + margin)",
+             "boxes = [(x - fx - ox, x + fx + ox, y - fy - oy, y + fy + oy)")],
+        "only the region's corners and centre tried": [
+            ("    xs = sorted({lo_x, *(b for _, b, _, _ in boxes)})\n    ys = sorted({lo_y, *(d for _, _, _, d in boxes)})",
+             "    xs = [lo_x, (lo_x + hi_x) / 2, hi_x]\n    ys = [lo_y, (lo_y + hi_y) / 2, hi_y]")],
+    },
     "07-own-task": {
         "after read as 'at the same step or later'": [
             ('"E(salad@pers & X E(salad@pers & pen@pers))"', '"E(salad@pers & E(salad@pers & pen@pers))"')],
@@ -300,6 +318,7 @@ TRIVIAL = {
     "06-link-shelf": ("import numpy as np\n\n\ndef link_shelf_rows(q, link, normal, offset, d_safe, eta):\n"
                       "    return np.zeros((0, 3)), np.zeros(0)\n"),
     "07-phases": "def step_phases(action, ee):\n    return None\n",
+    "07-place-spot": "def place_spot(region, footprint, others, margin):\n    return None\n",
     "07-own-task": 'serve_then_pen = "true"\n',
 }
 
