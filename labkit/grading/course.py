@@ -17,6 +17,11 @@ still holds together (:func:`check_course`):
   above its cell, with the points of its metadata, and the notebook says, at or before its
   first exercise, that the grader "runs each exercise cell alone";
 - the notebook opens with a markdown cell whose first line is its title ``# NN · Title``;
+- it opens and closes as every course notebook does (:func:`shape_problems`): right after
+  the title, ``## What you will be able to do`` with 3-5 bullets, an ``**Assumes:**`` and a
+  ``**Time:** about N min`` line; after its last code cell, ``## Summary``, ``## What you
+  rebuilt from the paper`` (citing the paper by ``§``) and ``## Check your understanding``
+  with 3-5 numbered questions, each answer folded in ``<details><summary>Answer</summary>``;
 - every visible-check cell calls :func:`labkit.grading.visible.check` with its exercise id
   and never stops the notebook (no ``assert`` or ``raise`` at its top level), and a cell
   that calls ``check("NN-slug", ...)`` carries that check metadata;
@@ -181,6 +186,104 @@ def _convention_problems(name: str, cells: list) -> list:
     return out
 
 
+OPENING = "## What you will be able to do"
+CLOSING = ("## Summary", "## What you rebuilt from the paper", "## Check your understanding")
+"""The headings a notebook opens with (right after its title) and closes with, in order."""
+
+SHAPE_PENDING = frozenset({"04", "05", "06", "07"})
+"""The notebooks (by number) whose opening and closing are still being written: the shape
+rule skips them. Empty it when they have them."""
+
+_BULLET = re.compile(r"^- \S")
+_TIME = re.compile(r"^\*\*Time:\*\* about \d+ min\b")
+_QUESTION = re.compile(r"^(\d+)\. \S", re.M)
+_ANSWER = re.compile(r"<details>\s*<summary>Answer</summary>(.*?)</details>", re.S)
+
+
+def _opening_problems(cell: dict) -> list[str]:
+    """What the cell right after the title lacks of the opening (see :func:`shape_problems`)."""
+    lines = [ln.rstrip() for ln in cell_source(cell).splitlines()] if cell.get("cell_type") == "markdown" else []
+    text = [ln for ln in lines if ln.strip()]
+    if not text or text[0] != OPENING:
+        return [f"no markdown cell right after the title opening with '{OPENING}'"]
+    out = []
+    bullets = 0
+    for ln in text[1:]:
+        if ln.startswith("**"):
+            break
+        bullets += bool(_BULLET.match(ln))
+    if not 3 <= bullets <= 5:
+        out.append(f"'{OPENING}' has {bullets} objectives ('- ' bullets right below it), not 3 to 5")
+    if not any(ln.startswith("**Assumes:** ") and ln[13:].strip() for ln in text):
+        out.append("the opening has no '**Assumes:** …' line (which notebooks, what knowledge)")
+    if not any(_TIME.match(ln) for ln in text):
+        out.append("the opening has no '**Time:** about N min' line")
+    return out
+
+
+def _sections(text: str) -> list[tuple[str, str]]:
+    """The ``## `` sections of markdown text: (heading line, body), in order."""
+    out = []
+    for ln in text.splitlines():
+        if ln.startswith("## "):
+            out.append([ln.rstrip(), []])
+        elif out:
+            out[-1][1].append(ln)
+    return [(h, "\n".join(body)) for h, body in out]
+
+
+def _questions_problems(body: str) -> list[str]:
+    """What the body of ``## Check your understanding`` lacks: 3-5 questions numbered 1, 2, …
+    (outside the answers, which may hold lists of their own), each followed by its folded answer."""
+    answers = [(m.start(), m.end(), m.group(1)) for m in _ANSWER.finditer(body)]
+    starts = [(m.start(), int(m.group(1))) for m in _QUESTION.finditer(body)
+              if not any(a <= m.start() < b for a, b, _ in answers)]
+    if not 3 <= len(starts) <= 5:
+        return [f"'{CLOSING[2]}' has {len(starts)} numbered questions ('1. …'), not 3 to 5"]
+    out = []
+    if [n for _, n in starts] != list(range(1, len(starts) + 1)):
+        out.append(f"'{CLOSING[2]}' numbers its questions {[n for _, n in starts]}, not 1, 2, …")
+    for (at, n), (end, _) in zip(starts, starts[1:] + [(len(body), None)]):
+        if not any(at < a and b <= end and text.strip() for a, b, text in answers):
+            out.append(f"question {n} of '{CLOSING[2]}' has no folded answer "
+                       f"(<details><summary>Answer</summary>…</details> before the next question)")
+    return out
+
+
+def shape_problems(cells: list) -> list[tuple[int | None, str]]:
+    """How a notebook's ``cells`` miss the opening and closing every course notebook has:
+    ``(cell index or None, what)`` pairs, none when it has them.
+
+    The opening, the markdown cell right after the title cell: :data:`OPENING` first, then
+    3-5 objectives as ``- `` bullets, a line ``**Assumes:** …`` and a line ``**Time:** about
+    N min``. The closing, in the markdown after the last code cell, its last three ``## ``
+    sections in the order of :data:`CLOSING`: a summary (not empty); what the notebook
+    rebuilt from the paper, citing it by section (``§3.2``); and 3-5 questions numbered
+    ``1.``, ``2.``, …, each followed by its answer folded in
+    ``<details><summary>Answer</summary>…</details>``.
+
+    >>> shape_problems([{"cell_type": "markdown", "source": "# 01 · A title"}])[0]
+    (1, "no markdown cell right after the title opening with '## What you will be able to do'")
+    """
+    out = [(1, m) for m in (_opening_problems(cells[1]) if len(cells) > 1 else
+                            [f"no markdown cell right after the title opening with '{OPENING}'"])]
+    code = [i for i, c in enumerate(cells) if c.get("cell_type") == "code"]
+    first = code[-1] + 1 if code else 1
+    tail = "\n".join(cell_source(c) for c in cells[first:] if c.get("cell_type") == "markdown")
+    found = _sections(tail)[-3:]
+    where_ = first if first < len(cells) else None
+    if [h for h, _ in found] != list(CLOSING):
+        return out + [(where_, f"the markdown after the last code cell does not end with the sections "
+                               f"{', '.join(repr(h) for h in CLOSING)} (in this order)")]
+    (_, summary), (_, rebuilt), (_, questions) = found
+    if not summary.strip():
+        out.append((where_, f"'{CLOSING[0]}' is empty"))
+    if not re.search(r"§\s?\d", rebuilt):
+        out.append((where_, f"'{CLOSING[1]}' cites no section of the paper (§3.2, …)"))
+    out += [(where_, m) for m in _questions_problems(questions)]
+    return out
+
+
 def _notebook_problems(path: Path) -> tuple[list, dict]:
     """Problems of one notebook file, and its exercises (id -> (cell index, metadata))."""
     import nbformat
@@ -255,6 +358,8 @@ def _notebook_problems(path: Path) -> tuple[list, dict]:
                                                 f"(later cells use labkit's reference)"))
             students -= bound_names(t)  # rebound (e.g. imported from labkit) from here on
     out += _convention_problems(name, cells)
+    if number not in SHAPE_PENDING:
+        out += [Problem(name, i, m) for i, m in shape_problems(cells)]
     try:
         released = release_notebook(nb, name)
     except GradingError as exc:

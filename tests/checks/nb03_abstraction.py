@@ -1,12 +1,18 @@
 """Hidden checks of notebook 03 (the manipulation abstraction R, paper §3.2): node
 validity, the successor rules R1-R6 and the labeling L(v), Π(L), against
-:mod:`labkit.planning` — exhaustively on small scenes, and on nodes of the paper's scene."""
+:mod:`labkit.planning` — exhaustively on small scenes, and on nodes of the paper's scene;
+and a formula for a new task in the breakfast scene, judged by its language over the
+scene's physically possible letters (DFA equivalence)."""
 import itertools
+from collections import deque
 
-from labkit.grading.checks import case, each, exercise, unordered
-from labkit.planning import load_scene
+from labkit.errors import LabkitError
+from labkit.grading.checks import case, each, exercise, unordered, value
+from labkit.ltl import all_letters
+from labkit.planning import capacity_groups, load_scene, task_of
 from labkit.planning.abstraction import Node, initial_node, is_valid, star, successors
 from labkit.planning.labeling import labeling, letter
+from labkit.resources import scene_file
 
 NOTEBOOK = "03_abstraction.ipynb"
 ACTIONS = ("GRASP", "PLACE", "HOLD", "MOVE")
@@ -54,7 +60,7 @@ def perturbed(scene, rng, nodes):
     return out
 
 
-@exercise("03-validity", points=2, reference={"is_valid_node": "labkit.planning.abstraction:is_valid"})
+@exercise("03-validity", points=1, reference={"is_valid_node": "labkit.planning.abstraction:is_valid"})
 def validity(rng):
     O, L = ("meat", "salad"), ("prep", "wait", "heat")
     named = [("MOVE", "inter", None, ("prep", "wait")),      # gripper empty above the table
@@ -109,7 +115,7 @@ def reference_labeling(node, aps, objects, labels):
     return labeling(Node(*node), aps, tuple(objects), labels)
 
 
-@exercise("03-labeling", points=2,
+@exercise("03-labeling", points=1,
           reference={"labeling_of": "labkit.planning.labeling:labeling", "letter_of": "labkit.planning.labeling:letter"},
           forbid=["labkit.planning.labeling:truth", "labkit.planning.labeling:letter_function"])
 def labeling_exercise(rng):
@@ -130,3 +136,54 @@ def labeling_exercise(rng):
                [({("o1@l1", True), ("o2@l1", True), ("o2@l2", False)},), (set(),),
                 ({("o1@l1", False), ("o2@l2", False)},)])
     yield each("letters of those labelings", "letter_of", [(set(L),) for L in Ls], weight=2)
+
+
+# --------------------------------------------------------------------------- a task of your own
+BREAKFAST_TASK = ("clear the sink (spoon to the tray first), rinse the mug, then serve it; the bottle stays "
+                  "in the fridge until then",
+                  "(!mug@sink U spoon@tray) & F(mug@sink & F mug@pers) & (bottle@cold U mug@pers)")
+
+
+def physical_letters(scene, aps) -> list:
+    """Every letter over ``aps`` that ``scene`` can show: each object in one place, at most
+    k objects at a label of k locations (the letters Π(L(v)) of the nodes of R)."""
+    groups, caps = scene.exclusive_groups(), capacity_groups(scene)
+    return [a for a in all_letters(sorted(aps))
+            if all(len(a & g) <= 1 for g in groups) and all(len(a & g) <= k for g, k in caps)]
+
+
+def same_task_in(scene):
+    """A comparer of task formulas by their language over ``scene``'s physically possible
+    letters, at every length: a breadth-first search of the product of the two DFAs for the
+    shortest word on which they disagree."""
+    def compare(got, expected):
+        if not isinstance(got, str):
+            return f"returned {got!r}, not a formula string"
+        try:
+            mine, ref = task_of(scene, got), task_of(scene, expected)
+        except LabkitError as exc:
+            return f"returned {got!r}: {str(exc).splitlines()[0]}"
+        letters = physical_letters(scene, mine.aps | ref.aps)
+        start = (mine.dfa.initial, ref.dfa.initial)
+        seen, queue = {start: ()}, deque([start])
+        while queue:
+            z = queue.popleft()
+            if (z[0] in mine.dfa.accepting) != (z[1] in ref.dfa.accepting):
+                shown = " ".join("{" + ", ".join(sorted(a)) + "}" for a in seen[z]) or "the empty word"
+                return (f"returned {got!r}, which {'accepts' if z[0] in mine.dfa.accepting else 'rejects'} the "
+                        f"physically possible word {shown}, unlike the task")
+            for a in letters:
+                nxt = (mine.dfa.step(z[0], a), ref.dfa.step(z[1], a))
+                if nxt not in seen:
+                    seen[nxt] = seen[z] + (a,)
+                    queue.append(nxt)
+        return None
+    compare.__name__ = f"same_task_in({scene.name})"
+    return compare
+
+
+@exercise("03-task", points=2)
+def own_task(rng):
+    statement, reference = BREAKFAST_TASK
+    yield value(f"the breakfast task: {statement}", "breakfast_task", expect=reference,
+                compare=same_task_in(load_scene(scene_file("breakfast"))))

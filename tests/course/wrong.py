@@ -117,6 +117,18 @@ WRONG = {
         "Π returns the pairs": [
             ("return {p for p, value in L if value}", "return {(p, value) for p, value in L if value}")],
     },
+    "03-task": {
+        "the spoon's order dropped (it only has to reach the tray)": [
+            ("(!mug@sink U spoon@tray)", "F spoon@tray")],
+        "served and rinsed in any order": [
+            ("F(mug@sink & F mug@pers)", "F mug@sink & F mug@pers")],
+        "the bottle released once the mug is rinsed": [
+            ("(bottle@cold U mug@pers)", "(bottle@cold U mug@sink)")],
+        "the bottle only has to be in the fridge at the start": [
+            ("(bottle@cold U mug@pers)", "bottle@cold")],
+        "the mug kept out of the sink until the spoon is out of it (not on the tray)": [
+            ("(!mug@sink U spoon@tray)", "(!mug@sink U !spoon@sink) & F spoon@tray")],
+    },
     "04-product-successors": {
         "the DFA reads the letter of the node left, not entered": [
             ("if labels.get(w[3][list(objects).index(ap.split(\"@\")[0])]) == ap.split(\"@\")[1])",
@@ -262,6 +274,7 @@ TRIVIAL = {
     "03-successors": "def node_successors(node, objects, locations):\n    return []\n",
     "03-labeling": ("def labeling_of(node, aps, objects, labels):\n    return set()\n\n\n"
                     "def letter_of(L):\n    return set()\n"),
+    "03-task": 'breakfast_task = "true"\n',
     "04-product-successors": "def product_successors(p, dfa, objects, locations, labels):\n    return []\n",
     "04-search": "def shortest_path(start, successors, is_goal):\n    return None, None\n",
     "04-plan-extraction": ("def extract_path(parent, goal):\n    return [goal]\n\n\n"
