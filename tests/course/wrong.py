@@ -117,6 +117,18 @@ WRONG = {
         "Π returns the pairs": [
             ("return {p for p, value in L if value}", "return {(p, value) for p, value in L if value}")],
     },
+    "03-task": {
+        "the spoon's order dropped (it only has to reach the tray)": [
+            ("(!mug@sink U spoon@tray)", "F spoon@tray")],
+        "served and rinsed in any order": [
+            ("F(mug@sink & F mug@pers)", "F mug@sink & F mug@pers")],
+        "the bottle released once the mug is rinsed": [
+            ("(bottle@cold U mug@pers)", "(bottle@cold U mug@sink)")],
+        "the bottle only has to be in the fridge at the start": [
+            ("(bottle@cold U mug@pers)", "bottle@cold")],
+        "the mug kept out of the sink until the spoon is out of it (not on the tray)": [
+            ("(!mug@sink U spoon@tray)", "(!mug@sink U !spoon@sink) & F spoon@tray")],
+    },
     "04-product-successors": {
         "the DFA reads the letter of the node left, not entered": [
             ("if labels.get(w[3][list(objects).index(ap.split(\"@\")[0])]) == ap.split(\"@\")[1])",
@@ -159,6 +171,13 @@ WRONG = {
         "PLACE narrates the (empty) held slot of the new node": [
             ('return f"PLACE {previous[2]} at {ee}"', 'return f"PLACE {held} at {ee}"')],
     },
+    "04-heuristic": {
+        "twice the DFA distance": [("        out.append(max(d, 0 if k == 0 else 1 + 3 * (k - 1)))", "        out.append(2 * d)")],
+        "the first change counted three edges away too": [("1 + 3 * (k - 1)", "3 * k")],
+        "the DFA distance alone": [("        out.append(max(d, 0 if k == 0 else 1 + 3 * (k - 1)))", "        out.append(d)")],
+        "several objects moved in one change": [
+            ("[1 + changes[dfa.step(z, m), m] for m in moved(l)]", "[1 + changes[dfa.step(z, m), m] for m in letters if m != l]")],
+    },
     "05-plane-distance": {
         "the Jacobian's sign flipped": [
             ("return d, normal @ np.asarray(J_t, dtype=float)", "return d, -normal @ np.asarray(J_t, dtype=float)")],
@@ -192,6 +211,12 @@ WRONG = {
             ("W[0], w[0] = -J_D, eta * (D - R2)", "W[0], w[0] = J_D, eta * (D - R2)"),
             ("W[1], w[1] = -J_top, eta * d_top", "W[1], w[1] = J_top, eta * d_top")],
     },
+    "05-sphere-row": {
+        "the factor 2 of the squared distance forgotten": [("(-2.0 * r @ np.asarray(J_t", "(-r @ np.asarray(J_t")],
+        "the safe distance forgotten": [("    safe = radius + d_safe\n", "    safe = radius\n")],
+        "the row's sign flipped": [("(-2.0 * r @ np.asarray(J_t", "(2.0 * r @ np.asarray(J_t")],
+        "the squared distance against the plain safe distance": [("eta * (r @ r - safe ** 2)", "eta * (r @ r - safe)")],
+    },
     "06-assemble": {
         "the rows' sign flipped": [("return -normals @ J_t,", "return normals @ J_t,")],
         "the safe distance forgotten": [("eta * (normals @ p - offsets - d_safe)", "eta * (normals @ p - offsets)")],
@@ -206,6 +231,15 @@ WRONG = {
         "an infeasible problem answered with zeros": [
             ('        raise ValueError(f"eq. (2) not solved: {problem.status}")', "        return np.zeros(J.shape[1])")],
     },
+    "06-link-shelf": {
+        "only the link's far end": [("    for end in (link - 1, link):", "    for end in (link,):")],
+        "only the link's near end": [("    for end in (link - 1, link):", "    for end in (link - 1,):")],
+        "the end effector's Jacobian for every point": [
+            ("J_t = arm.jacobian(q, point=p, link=link)[:3]", "J_t = arm.jacobian(q)[:3]")],
+        "the safe distance forgotten": [
+            ("w.append(eta * (normal @ p - offset - d_safe))", "w.append(eta * (normal @ p - offset))")],
+        "the rows' sign flipped": [("W.append(-normal @ J_t)", "W.append(normal @ J_t)")],
+    },
     "07-phases": {
         "a move to inter at the travel height": [
             ('return [("reach", "inter" if ee == "inter" else "travel")]', 'return [("reach", "travel")]')],
@@ -217,6 +251,24 @@ WRONG = {
         "bad input not refused": [
             ('    if action not in ("GRASP", "PLACE"):\n        raise ValueError(f"unknown action {action!r}")\n'
              '    if ee == "inter":\n        raise ValueError(f"{action} happens at a location, not at inter")\n', "")],
+    },
+    "07-place-spot": {
+        "a grid of trial points (misses narrow slots)": [
+            ("    xs = sorted({lo_x, *(b for _, b, _, _ in boxes)})\n    ys = sorted({lo_y, *(d for _, _, _, d in boxes)})",
+             "    xs = [lo_x + (hi_x - lo_x) * k / 10 for k in range(11)]\n"
+             "    ys = [lo_y + (hi_y - lo_y) * k / 10 for k in range(11)]")],
+        "the footprint forgotten at the region's edges": [
+            ("lo_x, hi_x, lo_y, hi_y = cx - hx + fx, cx + hx - fx, cy - hy + fy, cy + hy - fy",
+             "lo_x, hi_x, lo_y, hi_y = cx - hx, cx + hx, cy - hy, cy + hy")],
+        "the footprint forgotten around the others (only the centre kept out)": [
+            ("boxes = [(x - fx - ox - margin, x + fx + ox + margin, y - fy - oy - margin, y + fy + oy + margin)",
+             "boxes = [(x - ox - margin, x + ox + margin, y - oy - margin, y + oy + margin)")],
+        "the margin forgotten": [
+            ("boxes = [(x - fx - ox - margin, x + fx + ox + margin, y - fy - oy - margin, y + fy + oy + margin)",
+             "boxes = [(x - fx - ox, x + fx + ox, y - fy - oy, y + fy + oy)")],
+        "only the region's corners and centre tried": [
+            ("    xs = sorted({lo_x, *(b for _, b, _, _ in boxes)})\n    ys = sorted({lo_y, *(d for _, _, _, d in boxes)})",
+             "    xs = [lo_x, (lo_x + hi_x) / 2, hi_x]\n    ys = [lo_y, (lo_y + hi_y) / 2, hi_y]")],
     },
     "07-own-task": {
         "after read as 'at the same step or later'": [
@@ -278,17 +330,24 @@ TRIVIAL = {
     "03-successors": "def node_successors(node, objects, locations):\n    return []\n",
     "03-labeling": ("def labeling_of(node, aps, objects, labels):\n    return set()\n\n\n"
                     "def letter_of(L):\n    return set()\n"),
+    "03-task": 'breakfast_task = "true"\n',
     "04-product-successors": "def product_successors(p, dfa, objects, locations, labels):\n    return []\n",
     "04-search": "def shortest_path(start, successors, is_goal):\n    return None, None\n",
     "04-plan-extraction": ("def extract_path(parent, goal):\n    return [goal]\n\n\n"
                            "def narrate_step(previous, node):\n    return None\n"),
+    "04-heuristic": "def better_heuristic(nodes, dfa, objects, labels):\n    return [0] * len(nodes)\n",
     "05-plane-distance": "def plane_distance_jacobian(p, J_t, normal, offset):\n    return None\n",
     "05-line-distance": "def line_distance_jacobian(p, J_t, point, direction):\n    return None\n",
     "05-cylinder-switch": ("import numpy as np\n\n\ndef cylinder_switch_rows(D, J_D, R2, d_top, J_top, eta):\n"
                            "    return np.zeros((2, len(J_D))), np.zeros(2)\n"),
+    "05-sphere-row": ("import numpy as np\n\n\ndef sphere_rows(p, J_t, centre, radius, d_safe, eta):\n"
+                      "    return np.zeros((0, np.shape(J_t)[1])), np.zeros(0)\n"),
     "06-assemble": "def assemble_plane_rows(p, J_t, planes, d_safe, eta):\n    return None\n",
     "06-qp": "import numpy as np\n\n\ndef solve_qp(J, x_tilde, W, w, eta, lam, qd_max):\n    return np.zeros(len(qd_max))\n",
+    "06-link-shelf": ("import numpy as np\n\n\ndef link_shelf_rows(q, link, normal, offset, d_safe, eta):\n"
+                      "    return np.zeros((0, 3)), np.zeros(0)\n"),
     "07-phases": "def step_phases(action, ee):\n    return None\n",
+    "07-place-spot": "def place_spot(region, footprint, others, margin):\n    return None\n",
     "07-own-task": 'serve_then_pen = "true"\n',
     "08-replan": ("def observed_state(dfa, word):\n    return 0, 0\n\n\n"
                   "def replan_node(arrangement, held, action, ee, finished, objects):\n    return None\n"),
