@@ -106,7 +106,7 @@ def scene_figure():
     """The paper's assistive scene (Figure 5) from above: regions, objects, reach, person."""
     fig, ax = plt.subplots(figsize=(7, 6))
     _scene_axes(load_scene(), ax)
-    ax.set_title("assistive scene (§4, Figure 5): initial arrangement; dashed: JACO reach at table height")
+    ax.set_title("assistive scene (§4, Figure 5): initial arrangement\ndashed: JACO reach at table height")
     return fig
 
 
