@@ -1,7 +1,12 @@
 """Benchmarks of the sim stage (see labkit.bench): Task 2 on the simulated JACO.
 
 - ``sim_task2_headless``: Task 2 (eq. 8) planned, then executed headless with no frames;
-  simulated time over wall time of the execution, target >= 10x real time.
+  simulated time over wall time of the execution, target >= 40x real time.
+- ``sim_task2_split``: where a headless control step's wall time goes, from one more run
+  with a timer around each part (so it adds a few microseconds a call): the controller
+  (kinematics, rows, QP), the physics step, the PyBullet state written and read (arm and
+  finger resets, link and object poses, the carried object), the clearance monitor, and
+  the rest (the executor's own Python and the log).
 - ``sim_task2_gif``: the same run rendering an overview frame every 20 control steps at
   320x240 (``ER_TINY_RENDERER``), then the GIF written with Pillow: render time, write
   time and their sum.
@@ -37,6 +42,69 @@ def _run(frame_every: int = 0, frame_size=(320, 240)):
     return ex, wall
 
 
+class _Timers:
+    """Wall time per part of a run, summed: ``wrap(obj, name, part)`` times ``obj.name`` calls."""
+
+    def __init__(self):
+        self.seconds = {}
+
+    def wrap(self, obj, name: str, part: str) -> None:
+        fn, clock, seconds = getattr(obj, name), time.perf_counter, self.seconds
+        seconds.setdefault(part, 0.0)
+
+        def timed(*args, **kwargs):
+            t0 = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                seconds[part] += clock() - t0
+
+        vars(obj)[name] = timed  # an instance attribute (also on a frozen dataclass) shadows the method
+
+
+#: The parts of a control step of :func:`task2_split`: (part, where, methods).
+SPLIT = (
+    ("controller", "controller", ("step",)),
+    ("physics step", "world", ("step",)),
+    ("PyBullet state in/out", "world", ("set_arm", "set_fingers")),
+    ("PyBullet state in/out", "executor", ("link_poses", "_read_objects", "_carry")),
+    ("clearance monitor", "monitor", ("measure",)),
+)
+
+
+def task2_split(quick: bool) -> list:
+    """Task 2 headless with a timer around each part of the control step: wall time per step."""
+    from labkit.execution import Params
+    from labkit.planning import load_scene
+    from labkit.planning.plan import plan_task
+    from labkit.sim.executor import Executor
+    from labkit.sim.world import build_world
+
+    scene = load_scene()
+    plan = plan_task(scene, "task2").plan
+    world = build_world(scene)
+    try:
+        executor = Executor(world, Params())
+        timers, where = _Timers(), {"controller": executor.controller, "world": world, "executor": executor,
+                                    "monitor": executor.monitor}
+        for part, obj, names in SPLIT:
+            for name in names:
+                timers.wrap(where[obj], name, part)
+        t0 = time.perf_counter()
+        ex = executor.execute(plan)
+        wall = time.perf_counter() - t0
+    finally:
+        world.close()
+    steps = len(ex.t)
+    parts = dict(timers.seconds, rest=wall - sum(timers.seconds.values()))
+    rows = [row("sim task2 split: one control step, timed run (wall)", wall / steps, 1, unit="us",
+                note=f"{steps} steps, {ex.sim_seconds / wall:.1f}x real time with the timers")]
+    for part, seconds in parts.items():
+        rows.append(row(f"sim task2 split: {part}", seconds / steps, 1, unit="us",
+                        note=f"{100 * seconds / wall:.0f} % of the step"))
+    return rows
+
+
 def task2_headless(quick: bool) -> list:
     """Task 2 headless: execution wall time, simulated time and the real-time factor."""
     reps = 1 if quick else 3
@@ -50,7 +118,7 @@ def task2_headless(quick: bool) -> list:
         row("sim task2 headless: one control step (wall)", wall / steps, reps, unit="ms",
             note="QP + geometry from PyBullet + fcl clearances of every link to every body + physics step"),
         ratio_row("sim task2 headless: simulated / wall time", sim, wall, reps,
-                  target=">= 10 x", ok=sim / wall >= 10.0),
+                  target=">= 40 x", ok=sim / wall >= 40.0),
     ]
 
 
@@ -94,4 +162,4 @@ def task2_video(quick: bool) -> list:
                  lambda n, sim: f"{float(fps):g} fps, {float(n / fps):.1f} s of video for {sim:.1f} s simulated")
 
 
-BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_gif": task2_gif, "sim_task2_video": task2_video}
+BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_split": task2_split, "sim_task2_gif": task2_gif, "sim_task2_video": task2_video}
