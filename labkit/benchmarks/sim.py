@@ -8,8 +8,9 @@
   finger resets, link and object poses, the carried object), the clearance monitor, and
   the rest (the executor's own Python and the log).
 - ``sim_task2_gif``: the same run rendering an overview frame every 20 control steps at
-  320x240 (``ER_TINY_RENDERER``), then the GIF written with Pillow: render time, write
-  time and their sum.
+  320x240 (``ER_TINY_RENDERER``, in two layers: :class:`labkit.sim.camera.Layers`), then
+  the GIF written with Pillow: render time, write time and their sum (target <= 5 s);
+  and one frame rendered whole beside one in two layers, alternately (a ratio row).
 - ``sim_task2_video``: the same run rendering a 640x480 frame every 10 control steps (the
   cadence of ``labkit run --video``: 10 fps, the video lasts as long as the simulated run),
   then the H.264 MP4 written (imageio-ffmpeg's ffmpeg): render, encode and their sum.
@@ -134,13 +135,38 @@ def _film(label: str, frame_every: int, frame_size, writer: str, suffix: str, wr
         seconds = time.perf_counter() - t0
         size = path.stat().st_size
     n = len(ex.frames)
+    whole, layered = _frame_times(frame_size)
     return [
         row(f"sim task2 {label}: render frames", ex.render_seconds, 1, unit="s",
-            note=f"{n} frames, {ex.render_seconds / n * 1e3:.1f} ms each (tiny renderer)"),
+            note=f"{n} frames, {ex.render_seconds / n * 1e3:.1f} ms each (tiny renderer, in two layers)"),
         row(f"sim task2 {label}: write {writer}", seconds, 1, unit="s",
             note=f"{size / 1e6:.1f} MB, {note(n, ex.sim_seconds)}"),
-        row(f"sim task2 {label}: render + write", ex.render_seconds + seconds, 1, unit="s"),
+        row(f"sim task2 {label}: render + write", ex.render_seconds + seconds, 1, unit="s",
+            **({"target": "<= 5 s", "ok": ex.render_seconds + seconds <= 5.0} if frame_size == (320, 240) else {})),
+        ratio_row(f"sim task2 {label}: one frame whole / in two layers", whole, layered, 20,
+                  note=f"{whole * 1e3:.1f} ms vs {layered * 1e3:.1f} ms, the overview at the start of Task 2"),
     ]
+
+
+def _frame_times(frame_size) -> tuple:
+    """Median seconds of one overview frame rendered whole and in two layers, alternately in one world."""
+    from labkit.planning import load_scene
+    from labkit.sim.camera import overview_camera, render
+    from labkit.sim.world import build_world
+
+    scene = load_scene()
+    world = build_world(scene)
+    try:
+        camera, times = overview_camera(scene), ([], [])
+        render(world.client, camera, *frame_size)  # its first frame: the layers are made from the second on
+        for _ in range(20):
+            for layered, out in ((False, times[0]), (True, times[1])):
+                t0 = time.perf_counter()
+                render(world.client, camera, *frame_size, layered=layered)
+                out.append(time.perf_counter() - t0)
+    finally:
+        world.close()
+    return statistics.median(times[0]), statistics.median(times[1])
 
 
 def task2_gif(quick: bool) -> list:

@@ -79,13 +79,113 @@ def closeup_camera(T_hand, centre, distance: float = 0.24) -> Camera:
     return Camera(eye=tuple(eye), target=tuple(centre + (0.0, 0.0, 0.01)), fov=40.0, near=0.02, far=3.0)
 
 
-def render(client: int, camera: Camera, width: int = 640, height: int = 480) -> np.ndarray:
-    """One RGB frame (h, w, 3) uint8 from ``camera`` with the tiny (CPU) renderer."""
-    _, _, rgba, _, _ = p.getCameraImage(
+def render(client: int, camera: Camera, width: int = 640, height: int = 480, layered: bool = True) -> np.ndarray:
+    """One RGB frame (h, w, 3) uint8 from ``camera`` with the tiny (CPU) renderer.
+
+    With ``layered``, a world of :func:`~labkit.sim.world.build_world` filmed again by the
+    same camera (a second frame of one camera and size) is drawn in two layers
+    (:class:`Layers`): the still bodies once, the moving ones every frame, about six
+    times faster and the same picture.
+    """
+    if layered:
+        from labkit.sim.world import OPEN
+
+        world = OPEN.get(client)
+        if world is not None:
+            layers = world.extras.get("layers")
+            if layers is None:
+                layers = world.extras["layers"] = Layers(world)
+            frame = layers.render(camera, width, height)
+            if frame is not None:
+                return frame
+    return _image(client, camera, width, height)[0][:, :, :3].copy()
+
+
+def _image(client: int, camera: Camera, width: int, height: int) -> tuple:
+    """``(rgba (h, w, 4) uint8, depth (h, w))`` of one tiny-renderer frame."""
+    _, _, rgba, depth, _ = p.getCameraImage(
         width, height, camera.view(), camera.projection(width / height),
         renderer=p.ER_TINY_RENDERER, lightDirection=(0.6, -0.8, 2.0), shadow=0,
         flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=client)
-    return np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[:, :, :3].copy()
+    return np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4)), np.reshape(np.asarray(depth, dtype=np.float32), (height, width))
+
+
+#: Bodies are hidden from a layer this far below the floor (m), out of every camera's view.
+_AWAY = (0.0, 0.0, -100.0)
+
+
+class Layers:
+    """A world filmed in two layers: the still bodies (table, walls, person, region patches)
+    rendered once per camera and size, the moving ones (the robot and the objects) every
+    frame, and the two merged by depth.
+
+    The moving layer is drawn in a copy of the world (a second PyBullet client, no
+    physics run there) that holds the source world's joint angles and object poses at
+    each frame; the source world is only read. Without shadows each body is lit alone,
+    so a pixel of the merged frame is the nearer layer's, as in one frame of the whole
+    world (pixels where a moving and a still surface are at exactly the same depth may
+    differ). A camera's first frame is rendered whole (:meth:`render` returns None);
+    from its second frame on, its still layer is kept (for the :data:`KEEP` cameras used last).
+    """
+
+    KEEP = 4
+
+    def __init__(self, world):
+        from labkit.sim.world import build_world
+
+        self.source, self.copy = world, None
+        self._build = lambda: build_world(world.scene)
+        self._seen, self._still = [], {}   # cameras asked for so far; (camera, w, h) -> (rgb, depth)
+
+    def render(self, camera: Camera, width: int, height: int):
+        """The merged frame, or None for a camera's first frame (render it whole)."""
+        key = (camera, width, height)
+        if key not in self._still:
+            if key not in self._seen:
+                self._seen = (self._seen + [key])[-self.KEEP:]
+                return None
+            if self.copy is None:
+                self.copy = self._build()
+            self._show(moving=False)
+            rgba, depth = _image(self.copy.client, camera, width, height)
+            self._still[key] = rgba[:, :, :3].copy(), depth
+            while len(self._still) > self.KEEP:
+                self._still.pop(next(iter(self._still)))
+            self._show(moving=True)
+        self._still[key] = self._still.pop(key)  # the most recently used last
+        self._sync()
+        rgba, depth = _image(self.copy.client, camera, width, height)
+        still_rgb, still_depth = self._still[key]
+        return np.where((depth < still_depth)[:, :, None], rgba[:, :, :3], still_rgb)
+
+    def _moving(self) -> list:
+        return [self.copy.robot, *self.copy.bodies.values()]
+
+    def _show(self, moving: bool) -> None:
+        """Show the moving bodies and hide the still ones (``moving``), or the other way round."""
+        client, movers = self.copy.client, set(self._moving())
+        if not hasattr(self, "_home"):
+            ids = [p.getBodyUniqueId(i, physicsClientId=client) for i in range(p.getNumBodies(physicsClientId=client))]
+            self._home = {b: p.getBasePositionAndOrientation(b, physicsClientId=client) for b in ids}
+        for body, pose in self._home.items():
+            shown = (body in movers) == moving
+            p.resetBasePositionAndOrientation(body, *(pose if shown else (_AWAY, (0.0, 0.0, 0.0, 1.0))),
+                                              physicsClientId=client)
+
+    def _sync(self) -> None:
+        """The copy's robot joints and object poses set to the source world's now."""
+        src, dst = self.source, self.copy
+        joints = list(src.arm_joints + src.finger_joints)
+        angles = [s[0] for s in p.getJointStates(src.robot, joints, physicsClientId=src.client)]
+        p.resetJointStatesMultiDof(dst.robot, joints, [[a] for a in angles], physicsClientId=dst.client)
+        for name, body in src.bodies.items():
+            p.resetBasePositionAndOrientation(dst.bodies[name], *p.getBasePositionAndOrientation(
+                body, physicsClientId=src.client), physicsClientId=dst.client)
+
+    def close(self) -> None:
+        """Disconnect the copy."""
+        if self.copy is not None:
+            self.copy.close()
 
 
 def label(image: np.ndarray, texts) -> np.ndarray:

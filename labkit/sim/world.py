@@ -8,7 +8,7 @@ fixed time step, so a run is bit-for-bit repeatable.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as p
@@ -83,6 +83,7 @@ class World:
     bodies: dict      # object name -> body id
     statics: dict     # "table", wall names -> body id
     person: tuple = ()  # body ids of the person's parts
+    extras: dict = field(default_factory=dict, compare=False, repr=False)  # e.g. the camera's layers
 
     # ---------------------------------------------------------------- robot
     def set_arm(self, q, qd=None, motors: bool = True) -> None:
@@ -130,9 +131,19 @@ class World:
         p.stepSimulation(physicsClientId=self.client)
 
     def close(self) -> None:
-        """Disconnect the PyBullet client."""
+        """Disconnect the PyBullet client (and what was made for it, e.g. the camera's layers)."""
+        for extra in self.extras.values():
+            extra.close()
+        self.extras.clear()
+        if OPEN.get(self.client) is self:
+            del OPEN[self.client]
         if p.isConnected(self.client):
             p.disconnect(self.client)
+
+
+#: The worlds built and not closed yet, by PyBullet client (the layered renderer of
+#: :func:`labkit.sim.camera.render` looks them up).
+OPEN = {}
 
 
 def _box(client, centre, size, rgba, mass=0.0, collide=True, yaw=0.0):
@@ -222,6 +233,7 @@ def build_world(scene, arrangement: dict | None = None, q=None) -> World:
     for j in range(p.getNumJoints(robot, physicsClientId=client)):  # no motor fights the resets
         p.changeDynamics(robot, j, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
     world = World(client, scene, robot, arm_joints, finger_joints, links, bodies, statics, tuple(person_ids))
+    OPEN[client] = world
     world.set_arm(home_configuration(scene) if q is None else q)
     world.set_fingers(0.0)
     return world

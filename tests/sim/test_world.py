@@ -249,3 +249,27 @@ def test_every_grasp_is_seen_from_beside_the_hand():
     assert r > 120 and g < 60 and b < 60
     sheet = np.asarray(viz.grasp_closeups(run, columns=2))
     assert sheet.shape == (120, 320, 3) and np.array_equal(sheet[:100, :160], image[:100])
+
+
+def test_layered_frames_are_the_frames_of_the_whole_world(scene):
+    # a camera's second frame on is drawn in two layers; each must be the picture of the whole world
+    w = build_world(scene)
+    try:
+        overview, q = camera.overview_camera(scene), home_configuration(scene)
+        for k in range(4):
+            w.set_arm(q + 0.15 * k)
+            w.set_fingers(0.2 * k)
+            w.move_object("salad", 0.02, 0.01)
+            for _ in range(5):
+                w.step()
+            close = camera.closeup_camera(w.link_pose("jaco_link_6"), w.object_pose("salad")[:3, 3])
+            for cam in (overview, close):
+                whole = camera.render(w.client, cam, 160, 120, layered=False)
+                assert np.array_equal(camera.render(w.client, cam, 160, 120), whole)
+                assert np.array_equal(camera.render(w.client, cam, 160, 120), whole)
+        layers = w.extras["layers"]
+        assert layers.copy is not None and (overview, 160, 120) in layers._still   # layered indeed
+        copy = layers.copy.client
+    finally:
+        w.close()
+    assert not p.isConnected(copy) and w.extras == {}
