@@ -173,6 +173,9 @@ class ClearanceMonitor:
         object name -> full extents (3,) of its box.
     base : array (4, 4)
         world pose of the robot's base link (:data:`BASE_LINK`), which does not move.
+    exact : bool
+        the reference: fcl computes every measured pair at every step (no bounds, no
+        reuse; some 20 times slower). The tests hold the fast path to its figures.
 
     Attributes
     ----------
@@ -187,7 +190,7 @@ class ClearanceMonitor:
     moved); pairs that moved by less than :data:`REUSE` keep their last distance.
     """
 
-    def __init__(self, parts, objects: dict, base=np.eye(4)):
+    def __init__(self, parts, objects: dict, base=np.eye(4), exact: bool = False):
         group_of = {link: g for g, (_, links) in enumerate(LINK_GROUPS) for link in links}
         shapes = sorted((s for s in link_shapes() if s.collide), key=lambda s: group_of[s.link])
         self.groups = tuple(name for name, _ in LINK_GROUPS) + (HELD,)
@@ -240,6 +243,7 @@ class ClearanceMonitor:
         self._threshold = None
         self._part_reach = np.array([float(np.linalg.norm(h)) + r for h, r in zip(self._half, self._round)])
         self._bounds, self._at = None, None
+        self._exact = bool(exact)
         self.max_penetration = 0.0
 
     def minima(self) -> tuple:
@@ -304,15 +308,18 @@ class ClearanceMonitor:
         skip, gripping, measured = self._mode(held, grip, support and held is not None)
         if held is not None:
             movers[n] = object_poses[held]
-        D = self._sphere_bounds(n)
-        if self._threshold is None:  # pairs below it are computed exactly (module docstring)
-            threshold = np.maximum(np.maximum(self._run_group[self._group][:, None], self._run_body[self._body][None]),
-                                   CUTOFF)
-            self._threshold = threshold
-        threshold = np.where(gripping, CUTOFF, self._threshold)
-        ms, js = np.nonzero((D < threshold) & measured)
-        if len(ms):
-            self._refine(D, ms, js, threshold[ms, js], n)
+        if self._exact:
+            D = self._exact_distances(measured, n)
+        else:
+            D = self._sphere_bounds(n)
+            if self._threshold is None:  # pairs below it are computed exactly (module docstring)
+                threshold = np.maximum(np.maximum(self._run_group[self._group][:, None],
+                                                  self._run_body[self._body][None]), CUTOFF)
+                self._threshold = threshold
+            threshold = np.where(gripping, CUTOFF, self._threshold)
+            ms, js = np.nonzero((D < threshold) & measured)
+            if len(ms):
+                self._refine(D, ms, js, threshold[ms, js], n)
         D[skip] = np.inf
         penetration = max(0.0, -float(D[:n].min()))
         grip_d = float(D[gripping].min()) if grip is not None else np.inf
@@ -326,6 +333,18 @@ class ClearanceMonitor:
             self._threshold = None
         self.max_penetration = max(self.max_penetration, penetration)
         return Measure(by_body, by_group, penetration, grip_d)
+
+    def _exact_distances(self, measured, n) -> np.ndarray:
+        """The reference: fcl's signed distance of every measured pair now (+inf elsewhere)."""
+        D = np.full(measured.shape, np.inf)
+        movers, parts_T, held_shape = self._movers, self._parts_T, self._held_shapes.get(self._held)
+        for m, j in zip(*np.nonzero(measured)):
+            a = self._robot.place(m, movers[m]) if m < n else held_shape.place(0, movers[m])
+            b = self._parts.place(j, parts_T[j]) if j >= self._n_static else self._parts.objects[j]
+            result = fcl.DistanceResult()
+            fcl.distance(a, b, _REQUEST, result)
+            D[m, j] = result.min_distance
+        return D
 
     def _sphere_bounds(self, n) -> np.ndarray:
         """Lower bounds (movers, parts) from the covering spheres: computed anew when any shape

@@ -45,28 +45,33 @@ def pose_matrix(position, quaternion) -> np.ndarray:
         [0.0, 0.0, 0.0, 1.0]])
 
 
-def _rotation_coefficients() -> np.ndarray:
-    """``C`` (16, 9) with ``R.ravel() = I.ravel() + outer(q, q).ravel() @ C`` for a unit quaternion q."""
-    C = np.zeros((16, 9))
+def _rotation_coefficients() -> tuple:
+    """``(C, c)``, C (16, 16) and c (16,), with ``T.ravel() = outer(q, q).ravel() @ C + c`` the pose
+    of a unit quaternion q at the origin: ``R = I + ...`` (quadratic in q), the last row (0, 0, 0, 1)."""
+    C = np.zeros((16, 16))
     x, y, z, w = range(4)
     terms = {0: [(-2, y, y), (-2, z, z)], 1: [(2, x, y), (-2, z, w)], 2: [(2, x, z), (2, y, w)],
-             3: [(2, x, y), (2, z, w)], 4: [(-2, x, x), (-2, z, z)], 5: [(2, y, z), (-2, x, w)],
-             6: [(2, x, z), (-2, y, w)], 7: [(2, y, z), (2, x, w)], 8: [(-2, x, x), (-2, y, y)]}
+             4: [(2, x, y), (2, z, w)], 5: [(-2, x, x), (-2, z, z)], 6: [(2, y, z), (-2, x, w)],
+             8: [(2, x, z), (-2, y, w)], 9: [(2, y, z), (2, x, w)], 10: [(-2, x, x), (-2, y, y)]}
     for entry, products in terms.items():
         for c, i, j in products:
             C[4 * i + j, entry] += c
-    return C
+    return C, np.eye(4).ravel()
 
 
-_QUAT_TO_R = _rotation_coefficients()
+_QUAT_TO_T, _UNIT_T = _rotation_coefficients()
 
 
 def pose_matrices(positions, quaternions) -> np.ndarray:
-    """:func:`pose_matrix` of k positions (k, 3) and quaternions (k, 4) at once: (k, 4, 4)."""
+    """:func:`pose_matrix` of k positions (k, 3) and quaternions (k, 4) at once: (k, 4, 4).
+
+    >>> q = (0.0, 0.0, np.sin(np.pi / 8), np.cos(np.pi / 8))
+    >>> bool(np.allclose(pose_matrices([(1.0, 2.0, 3.0)] * 2, [q] * 2), pose_matrix((1.0, 2.0, 3.0), q)))
+    True
+    """
     t, q = np.asarray(positions, float).reshape(-1, 3), np.asarray(quaternions, float).reshape(-1, 4)
-    T = np.zeros((len(t), 4, 4))
-    T[:, :3, :3] = ((q[:, :, None] * q[:, None, :]).reshape(-1, 16) @ _QUAT_TO_R + np.eye(3).ravel()).reshape(-1, 3, 3)
-    T[:, :3, 3], T[:, 3, 3] = t, 1.0
+    T = (np.matmul(q[:, :, None], q[:, None, :]).reshape(-1, 16) @ _QUAT_TO_T + _UNIT_T).reshape(-1, 4, 4)
+    T[:, :3, 3] = t
     return T
 
 

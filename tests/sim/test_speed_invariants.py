@@ -1,0 +1,121 @@
+"""What the speed work of the simulation must not change.
+
+- The clearance monitor's fast path (bounds, reuse) gives the figures of its exact
+  reference (``ClearanceMonitor(exact=True)``: fcl on every measured pair, every step)
+  through a real stretch of a run: a grasp, the lift and the carry.
+- Both paper tasks keep every clearance figure (the run minimum per link group and per
+  body, the deepest penetration) to 0.1 mm, their success and their limits, as measured
+  before the speed work (the numbers below); and a run is bit-for-bit repeatable.
+"""
+import numpy as np
+import pytest
+
+from labkit.execution import Params
+from labkit.execution.bodies import static_parts
+from labkit.planning import GRASP, load_scene
+from labkit.planning.plan import plan_task
+from labkit.sim import run_task
+from labkit.sim.clearance import CUTOFF, REUSE, ClearanceMonitor
+from labkit.sim.executor import Executor
+from labkit.sim.world import build_world
+
+#: Measured on the code before the speed work (same scene, same parameters): run minima (m).
+BEFORE = {
+    "task1": {
+        "max_penetration_m": 7.094027133270925e-05,
+        "min_clearance_by_link_m": {
+            "base": 0.165265220059961, "shoulder": 0.14, "upper_arm": 0.1725805957853396,
+            "forearm": 0.2133752432093727, "wrist": 0.15946258439161445, "hand": 0.0916365721422047,
+            "fingers": 0.008605567521166257, "held_object": 0.11422089928231026},
+        "min_clearance_by_obstacle_m": {
+            "table": 0.008605567521166257, "back": 0.1840000000003592, "left": 0.28563799860162276,
+            "person": 0.12138905470070847, "meat": 0.11536653410057056, "salad": 0.08763099066742261,
+            "book": 0.12570148048742694, "pen": 0.18051747564497805},
+    },
+    "task2": {
+        "max_penetration_m": 7.943899702630114e-05,
+        "min_clearance_by_link_m": {
+            "base": 0.1458482480395927, "shoulder": 0.14, "upper_arm": 0.10679159346012475,
+            "forearm": 0.13402409907585874, "wrist": 0.13703183295548263, "hand": 0.09166964834428942,
+            "fingers": 0.009249748032443383, "held_object": 0.1197058805936511},
+        "min_clearance_by_obstacle_m": {
+            "table": 0.009249748032443383, "back": 0.10362051842960923, "left": 0.29717885237034203,
+            "person": 0.12120808939850673, "meat": 0.10666580198476641, "salad": 0.09225964270381289,
+            "book": 0.12470714098811378, "pen": 0.18962143882814667},
+    },
+}
+
+
+def _monitor_inputs(scene, task):
+    """Run ``task``; every control step's arguments of the clearance monitor, and the plan step of each."""
+    plan = plan_task(scene, task).plan
+    world = build_world(scene)
+    try:
+        executor = Executor(world, Params())
+        calls, measure = [], executor.monitor.measure
+
+        def recording(links, poses, held=None, grip=None, support=False):
+            calls.append((np.array(links), {k: T.copy() for k, T in poses.items()}, held, grip, support))
+            return measure(links, poses, held=held, grip=grip, support=support)
+
+        executor.monitor.measure = recording
+        ex = executor.execute(plan)
+    finally:
+        world.close()
+    assert ex.error is None
+    return calls, ex, plan
+
+
+def test_the_fast_monitor_gives_the_figures_of_the_exact_one():
+    scene = load_scene()
+    calls, ex, plan = _monitor_inputs(scene, "E meat@heat")
+    grasp = next(s.index for s in plan.steps if s.action == GRASP)
+    rows = np.flatnonzero(ex.step_of >= grasp)
+    window = calls[rows[0]:rows[0] + 900]   # the descent, the closing fingers, the lift, the carry
+    assert any(c[2] for c in window) and any(not c[2] for c in window)
+    monitors = [ClearanceMonitor(static_parts(scene), {o.name: o.size for o in scene.objects},
+                                 base=scene.robot.pose(), exact=exact) for exact in (False, True)]
+    near = 0
+    for links, poses, held, grip, support in window:
+        fast, exact = (m.measure(links, poses, held=held, grip=grip, support=support) for m in monitors)
+        for a, b in ((fast.by_body, exact.by_body), (fast.by_group, exact.by_group),
+                     (np.array([fast.grip]), np.array([exact.grip]))):
+            below = b < CUTOFF
+            near += int(below.sum())
+            # exact below CUTOFF, a lower bound above it (both up to a value kept while its pair
+            # moved by less than REUSE)
+            assert np.all(np.abs(a[below] - b[below]) <= 2 * REUSE)
+            assert np.all(a[~below] <= b[~below] + 2 * REUSE) and np.all(a[~below] >= CUTOFF - 2 * REUSE)
+        assert fast.penetration == pytest.approx(exact.penetration, abs=2 * REUSE)
+    assert near > 500   # the fingers near the table and the meat: exact values compared
+    (g_fast, b_fast), (g_exact, b_exact) = (m.minima() for m in monitors)
+    assert np.allclose(g_fast, g_exact, atol=2 * REUSE) and np.allclose(b_fast, b_exact, atol=2 * REUSE)
+    assert monitors[0].max_penetration == pytest.approx(monitors[1].max_penetration, abs=2 * REUSE)
+
+
+@pytest.mark.parametrize("task", ["task1", "task2"])
+def test_the_paper_tasks_keep_their_clearance_figures(task):
+    report = run_task(load_scene(), task, progress=False).report
+    before = BEFORE[task]
+    assert report["success"] and report["limits_ok"] and report["failure_reasons"] == []
+    assert report["max_penetration_m"] == pytest.approx(before["max_penetration_m"], abs=1e-4)
+    for key in ("min_clearance_by_link_m", "min_clearance_by_obstacle_m"):
+        assert set(report[key]) == set(before[key])
+        for name, value in before[key].items():
+            assert report[key][name] == pytest.approx(value, abs=1e-4), (key, name)
+
+
+def test_task2_is_bit_for_bit_repeatable():
+    scene = load_scene()
+    plan = plan_task(scene, "task2").plan
+    logs = []
+    for _ in range(2):
+        world = build_world(scene)
+        try:
+            logs.append(Executor(world, Params()).execute(plan))
+        finally:
+            world.close()
+    a, b = logs
+    assert a.error is None and len(a.t) == len(b.t) > 10000
+    for key in ("q", "qd", "fingers", "objects", "object_quats", "clearance", "link_clearance", "penetration"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
