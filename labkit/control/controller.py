@@ -395,7 +395,9 @@ def yaw_row(pose, jac, grip_axis, weight: float = 1.0, eta: float = 1.0) -> tupl
     v = np.array([-u[1], u[0], 0.0]) / np.hypot(u[0], u[1])  # z_w x u
     x = np.asarray(pose, dtype=float)[:3, 0]
     e = float(x @ v)
-    return weight * (np.cross(x, v) @ jac[3:]), weight * eta * e, e
+    (x0, x1, x2), (v0, v1, v2) = x.tolist(), v.tolist()
+    x_cross_v = np.array([x1 * v2 - x2 * v1, x2 * v0 - x0 * v2, x0 * v1 - x1 * v0])  # np.cross, without its overhead
+    return weight * (x_cross_v @ jac[3:]), weight * eta * e, e
 
 
 def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float = 0.01, until=None):

@@ -348,6 +348,7 @@ class PointKinematics:
         self._pose_src = np.array([*range(ee_R, ee_R + 3), ee_p, *range(ee_R + 3, ee_R + 6), ee_p + 1,
                                    *range(ee_R + 6, ee_R + 9), ee_p + 2, zero, zero, zero, one], dtype=np.intp)
         self._jw_src = np.array([[z_at[j] + c for j in range(n)] for c in range(3)], dtype=np.intp)
+        self._last = (None, None)  # the last q and its numbers
 
     def _values(self, q) -> np.ndarray:
         """The chain in scalar arithmetic; the numbers laid out in __init__.
@@ -356,9 +357,11 @@ class PointKinematics:
         x and y, Tz(d) Tx(a) moves p along z and the new x, Rx(alpha) turns y and z. For
         alpha in {0, pi/2, pi, -pi/2} (most DH tables) that last turn only swaps and negates.
         """
+        q = q.tolist() if isinstance(q, np.ndarray) else list(q)
+        if q == self._last[0]:  # the controller asks twice at one q (the rows, then the yaw term)
+            return self._last[1]
         r00, r01, r02, p0, r10, r11, r12, p1, r20, r21, r22, p2 = self._base12
-        vals, after = [], self._after
-        q = q.tolist() if isinstance(q, np.ndarray) else q
+        vals, after, q_in = [], self._after, q
         for link, ((ca, sa, a, d, sign, offset, turn), qi) in enumerate(zip(self._steps, q), 1):
             zx, zy, zz = sign * r02, sign * r12, sign * r22
             vals += (zx, zy, zz, -zx, -zy, -zz, zz * p1 - zy * p2, zx * p2 - zz * p0, zy * p0 - zx * p1)
@@ -396,7 +399,10 @@ class PointKinematics:
                 r20 * t[2] + r21 * t[5] + r22 * t[8])
         vals[-3:-3] = (r00, r01, r02, r10, r11, r12, r20, r21, r22)  # the rotation before the position
         vals += (0.0, 1.0)
-        return np.array(vals)
+        out = np.array(vals)
+        out.setflags(write=False)
+        self._last = (q_in, out)
+        return out
 
     def _jacobians(self, v) -> tuple:
         """``[P, 1]`` (2 + k, 4) and the translation Jacobians (2 + k, 3, n), the last row the axis's."""

@@ -23,6 +23,7 @@ from labkit.sim.urdf import URDF_PATH
 #: Physics time step (s); the executor's control period is a whole number of these.
 TIME_STEP = 0.01
 GRAVITY = -9.81
+_ARM_FORCES = (500.0,) * 6  # N m: the velocity motors carry the arm at the commanded q_dot through a step
 
 
 def _quat_yaw(yaw: float):
@@ -97,12 +98,12 @@ class World:
         With ``motors``, the velocity motors get ``qd`` too, so that a physics step carries
         the arm along at that velocity.
         """
-        qd = [0.0] * 6 if qd is None else [float(v) for v in qd]
-        p.resetJointStatesMultiDof(self.robot, self.arm_joints, [[float(v)] for v in q],
-                                   [[v] for v in qd], physicsClientId=self.client)
+        q = np.asarray(q, dtype=float).reshape(-1, 1)
+        qd = np.zeros((len(q), 1)) if qd is None else np.asarray(qd, dtype=float).reshape(-1, 1)
+        p.resetJointStatesMultiDof(self.robot, self.arm_joints, q.tolist(), qd.tolist(), physicsClientId=self.client)
         if motors:
-            p.setJointMotorControlArray(self.robot, self.arm_joints, p.VELOCITY_CONTROL,
-                                        targetVelocities=qd, forces=[500.0] * 6, physicsClientId=self.client)
+            p.setJointMotorControlArray(self.robot, self.arm_joints, p.VELOCITY_CONTROL, targetVelocities=qd.ravel().tolist(),
+                                        forces=_ARM_FORCES, physicsClientId=self.client)
 
     def set_fingers(self, angles) -> None:
         """Put the three proximal finger joints at ``angles`` (rad, 0 = open; scalar or 3)."""
