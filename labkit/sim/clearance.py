@@ -76,9 +76,16 @@ def _transform(T) -> fcl.Transform:
 def _shift(T, T0, reach) -> np.ndarray:
     """How far (m) any point of each shape moved from poses ``T0`` to ``T`` (k, 4, 4), at most:
     ``|dt| + |dR|_F reach``, ``reach`` (k,) the farthest point from the shape's origin."""
-    dT = T[:, :3] - T0[:, :3]
-    return np.sqrt(np.einsum("ki,ki->k", dT[:, :, 3], dT[:, :, 3])) + np.sqrt(
-        np.einsum("kij,kij->k", dT[:, :, :3], dT[:, :, :3])) * reach
+    d = T[:, :3] - T0[:, :3]
+    d *= d
+    rotation_translation = np.sqrt(d.sum(axis=1) @ _R_T)  # (k, 2): |dR|_F, |dt|
+    return rotation_translation[:, 0] * reach + rotation_translation[:, 1]
+
+
+#: Sums a pose's squared changes per column (k, 4) into those of R and of t (k, 2).
+_R_T = np.array([[1.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+#: The same for a relative pose (R | t) flattened row by row (12,).
+_ROTATION_TRANSLATION = np.tile(_R_T, (3, 1))
 
 
 def covering_spheres(kind: str, size) -> tuple:
@@ -191,6 +198,7 @@ class ClearanceMonitor:
     """
 
     def __init__(self, parts, objects: dict, base=np.eye(4), exact: bool = False):
+        parts = list(parts)
         group_of = {link: g for g, (_, links) in enumerate(LINK_GROUPS) for link in links}
         shapes = sorted((s for s in link_shapes() if s.collide), key=lambda s: group_of[s.link])
         self.groups = tuple(name for name, _ in LINK_GROUPS) + (HELD,)
@@ -200,7 +208,8 @@ class ClearanceMonitor:
         self._link_of = link_of[self._moving]
         self._local = np.array([s.pose for s in shapes])[self._moving]
         n = len(shapes)
-        self._movers = np.tile(np.eye(4), (n + 1, 1, 1))  # the robot's shapes, then the held object
+        self._poses = np.tile(np.eye(4), (n + 1 + len(parts) + len(objects), 1, 1))  # the movers, then the parts
+        self._movers = self._poses[:n + 1]  # the robot's shapes, then the held object
         self._movers[:n] = [np.asarray(base, float) @ s.pose for s in shapes]  # the base's stay there
         self._robot = _Shapes([s.kind for s in shapes], [s.size for s in shapes])
         self._group = np.array([group_of[s.link] for s in shapes] + [len(LINK_GROUPS)])
@@ -217,7 +226,7 @@ class ClearanceMonitor:
         sizes = [part.size for part in parts] + [tuple(v) for v in objects.values()]
         self._parts = _Shapes(kinds, sizes)
         self._n_static = len(parts)
-        self._parts_T = np.tile(np.eye(4), (len(kinds), 1, 1))
+        self._parts_T = self._poses[n + 1:]
         if parts:
             self._parts_T[:len(parts)] = [part.pose for part in parts]
         for i in range(self._n_static):
@@ -231,17 +240,18 @@ class ClearanceMonitor:
         self._held_shapes = {o: _Shapes(["box"], [tuple(v)]) for o, v in objects.items()}
         self._table = self._body == self.bodies.index("table") if "table" in self.bodies else np.zeros(len(kinds), bool)
         self._modes, self._held = {}, None
-        self._rel = np.full((n + 1, len(kinds), 12), np.nan)  # the mover's pose in the part's frame, last time
+        self._rel = np.full((n + 1, len(kinds), 12), np.nan)  # the mover's pose (R | t) in the part's frame, last time
         self._val = np.full((n + 1, len(kinds)), np.nan)       # the pair's distance then
         # a cylinder is the same set turned about its axis: only its axis (R's third column) and centre count
         self._weight = np.ones((n + 1, 12))
-        self._weight[[i for i, s in enumerate(shapes) if s.kind == "cylinder"]] = [0, 0, 1] * 3 + [1] * 3
-        self._reach = np.array([np.linalg.norm(np.asarray(s.size) / 2) if s.kind == "box" else s.size[1] / 2 + s.size[0]
-                                for s in shapes] + [0.0])  # the held object's, set when it changes
+        self._weight[[i for i, s in enumerate(shapes) if s.kind == "cylinder"]] = [0, 0, 1, 1] * 3
+        reach = [np.linalg.norm(np.asarray(s.size) / 2) if s.kind == "box" else s.size[1] / 2 + s.size[0] for s in shapes]
+        part_reach = [float(np.linalg.norm(h)) + r for h, r in zip(self._half, self._round)]
+        self._reach_all = np.array(reach + [0.0] + part_reach)  # the movers' (the held object's set when it
+        self._reach = self._reach_all[:n + 1]                    # changes), then the parts'
         self._run_group = np.full(len(self.groups), np.inf)
         self._run_body = np.full(len(self.bodies), np.inf)
-        self._threshold = None
-        self._part_reach = np.array([float(np.linalg.norm(h)) + r for h, r in zip(self._half, self._round)])
+        self._thresholds = {}  # (held, grip, support) -> the threshold of each pair
         self._bounds, self._at = None, None
         self._exact = bool(exact)
         self.max_penetration = 0.0
@@ -312,12 +322,15 @@ class ClearanceMonitor:
             D = self._exact_distances(measured, n)
         else:
             D = self._sphere_bounds(n)
-            if self._threshold is None:  # pairs below it are computed exactly (module docstring)
+            mode = (held, grip, support and held is not None)
+            threshold = self._thresholds.get(mode)
+            if threshold is None:  # pairs below it are computed exactly (module docstring); none where skipped
                 threshold = np.maximum(np.maximum(self._run_group[self._group][:, None],
                                                   self._run_body[self._body][None]), CUTOFF)
-                self._threshold = threshold
-            threshold = np.where(gripping, CUTOFF, self._threshold)
-            ms, js = np.nonzero((D < threshold) & measured)
+                threshold[gripping] = CUTOFF
+                threshold[skip] = -np.inf
+                self._thresholds[mode] = threshold
+            ms, js = np.nonzero(D < threshold)
             if len(ms):
                 self._refine(D, ms, js, threshold[ms, js], n)
         D[skip] = np.inf
@@ -330,7 +343,7 @@ class ClearanceMonitor:
         if (by_group < self._run_group).any() or (by_body < self._run_body).any():
             np.minimum(self._run_group, by_group, out=self._run_group)
             np.minimum(self._run_body, by_body, out=self._run_body)
-            self._threshold = None
+            self._thresholds.clear()
         self.max_penetration = max(self.max_penetration, penetration)
         return Measure(by_body, by_group, penetration, grip_d)
 
@@ -352,16 +365,17 @@ class ClearanceMonitor:
         each mover and each part has moved since (the Hausdorff distance of its shape)."""
         movers, parts_T = self._movers, self._parts_T
         if self._bounds is not None:
-            moved = _shift(movers, self._at[0], self._reach)[:, None] + _shift(parts_T, self._at[1], self._part_reach)
-            if moved.max() <= REFRESH:
-                return self._bounds - moved
+            s = _shift(self._poses, self._at, self._reach_all)
+            mover_s, part_s = s[:n + 1], s[n + 1:]
+            if mover_s.max() + part_s.max() <= REFRESH:
+                return self._bounds - (mover_s[:, None] + part_s)
         if self._held is None:
             bounds = np.empty((n + 1, len(parts_T)))
             bounds[:n] = self._covers[None].bounds(movers[:n], parts_T, self._half, self._round)
             bounds[n] = np.inf
         else:
             bounds = self._covers[self._held].bounds(movers, parts_T, self._half, self._round)
-        self._bounds, self._at = bounds, (movers.copy(), parts_T.copy())
+        self._bounds, self._at = bounds, self._poses.copy()
         return bounds.copy()
 
     def _refine(self, D, ms, js, threshold, n) -> None:
@@ -373,23 +387,22 @@ class ClearanceMonitor:
         the threshold, that is the pair's (tighter) bound; otherwise fcl computes it.
         """
         movers, parts_T = self._movers, self._parts_T
-        A, B = movers[ms], parts_T[js]
-        Rt = B[:, :3, :3].transpose(0, 2, 1)  # the mover in the part's frame
-        rel = np.empty((len(ms), 12))
-        rel[:, :9] = np.matmul(Rt, A[:, :3, :3]).reshape(-1, 9)
-        rel[:, 9:] = np.matmul(Rt, (A[:, :3, 3] - B[:, :3, 3])[:, :, None])[:, :, 0]
+        A, B = movers[ms, :3], parts_T[js, :3]
+        A[:, :, 3] -= B[:, :, 3]
+        rel = np.matmul(B[:, :, :3].transpose(0, 2, 1), A).reshape(-1, 12)  # the mover in the part's frame
         rel *= self._weight[ms]
         change = rel - self._rel[ms, js]
-        shift = (np.sqrt(np.einsum("ni,ni->n", change[:, 9:], change[:, 9:]))
-                 + np.sqrt(np.einsum("ni,ni->n", change[:, :9], change[:, :9])) * self._reach[ms])
+        change *= change
+        rotation_translation = np.sqrt(change @ _ROTATION_TRANSLATION)  # |dR|_F, |dt|
+        shift = rotation_translation[:, 1] + rotation_translation[:, 0] * self._reach[ms]
         last = self._val[ms, js]
         keep = shift < REUSE
         bound = last - shift
         need = ~keep & ~(bound >= threshold)  # NaN (never computed) is needed
         distance, Result, held_shape, n_static = fcl.distance, fcl.DistanceResult, self._held_shapes.get(self._held), \
             self._n_static
-        for i in np.flatnonzero(need):
-            m, j = ms[i], js[i]
+        for i in np.flatnonzero(need).tolist():
+            m, j = int(ms[i]), int(js[i])
             a = self._robot.place(m, movers[m]) if m < n else held_shape.place(0, movers[m])
             b = self._parts.place(j, parts_T[j]) if j >= n_static else self._parts.objects[j]
             result = Result()
