@@ -19,35 +19,35 @@ from labkit.sim.clearance import CUTOFF, REUSE, ClearanceMonitor
 from labkit.sim.executor import Executor
 from labkit.sim.world import build_world
 
-#: Measured on the code before the speed work (same scene, same parameters): run minima (m).
+#: Measured on the code before the speed work (same scene, same parameters), (Task 1, Task 2): the
+#: deepest penetration and the run minima per link group and per body (m).
 BEFORE = {
-    "task1": {
-        "max_penetration_m": 7.094027133270925e-05,
-        "min_clearance_by_link_m": {
-            "base": 0.165265220059961, "shoulder": 0.14, "upper_arm": 0.1725805957853396,
-            "forearm": 0.2133752432093727, "wrist": 0.15946258439161445, "hand": 0.0916365721422047,
-            "fingers": 0.008605567521166257, "held_object": 0.11422089928231026},
-        "min_clearance_by_obstacle_m": {
-            "table": 0.008605567521166257, "back": 0.1840000000003592, "left": 0.28563799860162276,
-            "person": 0.12138905470070847, "meat": 0.11536653410057056, "salad": 0.08763099066742261,
-            "book": 0.12570148048742694, "pen": 0.18051747564497805},
+    "max_penetration_m": (7.094027133270925e-05, 7.943899702630114e-05),
+    "min_clearance_by_link_m": {
+        "base": (0.165265220059961, 0.1458482480395927),
+        "shoulder": (0.14, 0.14),
+        "upper_arm": (0.1725805957853396, 0.10679159346012475),
+        "forearm": (0.2133752432093727, 0.13402409907585874),
+        "wrist": (0.15946258439161445, 0.13703183295548263),
+        "hand": (0.0916365721422047, 0.09166964834428942),
+        "fingers": (0.008605567521166257, 0.009249748032443383),
+        "held_object": (0.11422089928231026, 0.1197058805936511),
     },
-    "task2": {
-        "max_penetration_m": 7.943899702630114e-05,
-        "min_clearance_by_link_m": {
-            "base": 0.1458482480395927, "shoulder": 0.14, "upper_arm": 0.10679159346012475,
-            "forearm": 0.13402409907585874, "wrist": 0.13703183295548263, "hand": 0.09166964834428942,
-            "fingers": 0.009249748032443383, "held_object": 0.1197058805936511},
-        "min_clearance_by_obstacle_m": {
-            "table": 0.009249748032443383, "back": 0.10362051842960923, "left": 0.29717885237034203,
-            "person": 0.12120808939850673, "meat": 0.10666580198476641, "salad": 0.09225964270381289,
-            "book": 0.12470714098811378, "pen": 0.18962143882814667},
+    "min_clearance_by_obstacle_m": {
+        "table": (0.008605567521166257, 0.009249748032443383),
+        "back": (0.1840000000003592, 0.10362051842960923),
+        "left": (0.28563799860162276, 0.29717885237034203),
+        "person": (0.12138905470070847, 0.12120808939850673),
+        "meat": (0.11536653410057056, 0.10666580198476641),
+        "salad": (0.08763099066742261, 0.09225964270381289),
+        "book": (0.12570148048742694, 0.12470714098811378),
+        "pen": (0.18051747564497805, 0.18962143882814667),
     },
 }
 
 
 def _monitor_inputs(scene, task):
-    """Run ``task``; every control step's arguments of the clearance monitor, and the plan step of each."""
+    """Run ``task``: every control step's arguments of the clearance monitor, the log and the plan."""
     plan = plan_task(scene, task).plan
     world = build_world(scene)
     try:
@@ -93,16 +93,15 @@ def test_the_fast_monitor_gives_the_figures_of_the_exact_one():
     assert monitors[0].max_penetration == pytest.approx(monitors[1].max_penetration, abs=2 * REUSE)
 
 
-@pytest.mark.parametrize("task", ["task1", "task2"])
-def test_the_paper_tasks_keep_their_clearance_figures(task):
+@pytest.mark.parametrize("k, task", [(0, "task1"), (1, "task2")])
+def test_the_paper_tasks_keep_their_clearance_figures(k, task):
     report = run_task(load_scene(), task, progress=False).report
-    before = BEFORE[task]
     assert report["success"] and report["limits_ok"] and report["failure_reasons"] == []
-    assert report["max_penetration_m"] == pytest.approx(before["max_penetration_m"], abs=1e-4)
+    assert report["max_penetration_m"] == pytest.approx(BEFORE["max_penetration_m"][k], abs=1e-4)
     for key in ("min_clearance_by_link_m", "min_clearance_by_obstacle_m"):
-        assert set(report[key]) == set(before[key])
-        for name, value in before[key].items():
-            assert report[key][name] == pytest.approx(value, abs=1e-4), (key, name)
+        assert set(report[key]) == set(BEFORE[key])
+        for name, values in BEFORE[key].items():
+            assert report[key][name] == pytest.approx(values[k], abs=1e-4), (key, name)
 
 
 def test_task2_is_bit_for_bit_repeatable():
