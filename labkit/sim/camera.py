@@ -124,8 +124,10 @@ class Layers:
     each frame; the source world is only read. Without shadows each body is lit alone,
     so a pixel of the merged frame is the nearer layer's, as in one frame of the whole
     world (pixels where a moving and a still surface are at exactly the same depth may
-    differ). A camera's first frame is rendered whole (:meth:`render` returns None);
-    from its second frame on, its still layer is kept (for the :data:`KEEP` cameras used last).
+    differ). A camera's first frame is rendered whole (:meth:`render` returns None), and
+    so is every frame of a world that has gained or lost a body since it was built (the
+    copy would miss it); from its second frame on, a camera's still layer is kept (for
+    the :data:`KEEP` cameras used last).
     """
 
     KEEP = 4
@@ -133,12 +135,13 @@ class Layers:
     def __init__(self, world):
         from labkit.sim.world import build_world
 
-        self.source, self.copy = world, None
+        self.source, self.copy, self._home = world, None, {}  # _home: each body of the copy -> its pose
         self._build = lambda: build_world(world.scene)
         self._seen, self._still = [], {}   # cameras asked for so far; (camera, w, h) -> (rgb, depth)
 
     def render(self, camera: Camera, width: int, height: int):
-        """The merged frame, or None for a camera's first frame (render it whole)."""
+        """The merged frame, or None for a camera's first frame (render it whole), and always
+        when bodies were added to the world or removed since it was built."""
         key = (camera, width, height)
         if key not in self._still:
             if key not in self._seen:
@@ -146,12 +149,17 @@ class Layers:
                 return None
             if self.copy is None:
                 self.copy = self._build()
+                ids = [p.getBodyUniqueId(i, physicsClientId=self.copy.client)
+                       for i in range(p.getNumBodies(physicsClientId=self.copy.client))]
+                self._home = {b: p.getBasePositionAndOrientation(b, physicsClientId=self.copy.client) for b in ids}
             self._show(moving=False)
             rgba, depth = _image(self.copy.client, camera, width, height)
             self._still[key] = rgba[:, :, :3].copy(), depth
             while len(self._still) > self.KEEP:
                 self._still.pop(next(iter(self._still)))
             self._show(moving=True)
+        if p.getNumBodies(physicsClientId=self.source.client) != len(self._home):
+            return None  # a body added or removed since the world was built: not in the copy
         self._still[key] = self._still.pop(key)  # the most recently used last
         self._sync()
         rgba, depth = _image(self.copy.client, camera, width, height)
@@ -164,9 +172,6 @@ class Layers:
     def _show(self, moving: bool) -> None:
         """Show the moving bodies and hide the still ones (``moving``), or the other way round."""
         client, movers = self.copy.client, set(self._moving())
-        if not hasattr(self, "_home"):
-            ids = [p.getBodyUniqueId(i, physicsClientId=client) for i in range(p.getNumBodies(physicsClientId=client))]
-            self._home = {b: p.getBasePositionAndOrientation(b, physicsClientId=client) for b in ids}
         for body, pose in self._home.items():
             shown = (body in movers) == moving
             p.resetBasePositionAndOrientation(body, *(pose if shown else (_AWAY, (0.0, 0.0, 0.0, 1.0))),

@@ -270,6 +270,12 @@ def test_layered_frames_are_the_frames_of_the_whole_world(scene):
         layers = w.extras["layers"]
         assert layers.copy is not None and (overview, 160, 120) in layers._still   # layered indeed
         copy = layers.copy.client
+        # a body added after the world was built is not in the copy: such a world is rendered whole
+        shape = p.createVisualShape(p.GEOM_BOX, halfExtents=[0.1, 0.1, 0.1], rgbaColor=[1, 0, 0, 1],
+                                    physicsClientId=w.client)
+        p.createMultiBody(0.0, -1, shape, [0.0, 0.0, scene.table.top + 0.3], physicsClientId=w.client)
+        whole = camera.render(w.client, overview, 160, 120, layered=False)
+        assert np.array_equal(camera.render(w.client, overview, 160, 120), whole)
     finally:
         w.close()
     assert not p.isConnected(copy) and w.extras == {}
