@@ -5,7 +5,7 @@
   through a real stretch of a run: a grasp, the lift and the carry.
 - Both paper tasks keep every clearance figure (the run minimum per link group and per
   body, the deepest penetration) to 0.1 mm, their success and their limits, as measured
-  before the speed work (the numbers below); and a run is bit-for-bit repeatable.
+  before the speed work (the numbers below); and Task 2 run twice is the same bit for bit.
 """
 import numpy as np
 import pytest
@@ -93,28 +93,18 @@ def test_the_fast_monitor_gives_the_figures_of_the_exact_one():
     assert monitors[0].max_penetration == pytest.approx(monitors[1].max_penetration, abs=2 * REUSE)
 
 
-@pytest.mark.parametrize("k, task", [(0, "task1"), (1, "task2")])
-def test_the_paper_tasks_keep_their_clearance_figures(k, task):
-    report = run_task(load_scene(), task, progress=False).report
+@pytest.mark.parametrize("k, task, runs", [(0, "task1", 1), (1, "task2", 2)])
+def test_the_paper_tasks_keep_their_figures_bit_for_bit_repeatable(k, task, runs):
+    done = [run_task(load_scene(), task, progress=False) for _ in range(runs)]
+    report = done[0].report
     assert report["success"] and report["limits_ok"] and report["failure_reasons"] == []
     assert report["max_penetration_m"] == pytest.approx(BEFORE["max_penetration_m"][k], abs=1e-4)
     for key in ("min_clearance_by_link_m", "min_clearance_by_obstacle_m"):
         assert set(report[key]) == set(BEFORE[key])
         for name, values in BEFORE[key].items():
             assert report[key][name] == pytest.approx(values[k], abs=1e-4), (key, name)
-
-
-def test_task2_is_bit_for_bit_repeatable():
-    scene = load_scene()
-    plan = plan_task(scene, "task2").plan
-    logs = []
-    for _ in range(2):
-        world = build_world(scene)
-        try:
-            logs.append(Executor(world, Params()).execute(plan))
-        finally:
-            world.close()
-    a, b = logs
-    assert a.error is None and len(a.t) == len(b.t) > 10000
-    for key in ("q", "qd", "fingers", "objects", "object_quats", "clearance", "link_clearance", "penetration"):
-        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+    for again in done[1:]:  # the same joint trajectory, objects and clearances, bit for bit
+        a, b = done[0].execution, again.execution
+        assert len(a.t) == len(b.t) > 10000 and again.report["min_clearance_by_link_m"] == report["min_clearance_by_link_m"]
+        for name in ("q", "qd", "fingers", "objects", "object_quats", "clearance", "link_clearance", "penetration"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
