@@ -159,6 +159,13 @@ WRONG = {
         "PLACE narrates the (empty) held slot of the new node": [
             ('return f"PLACE {previous[2]} at {ee}"', 'return f"PLACE {held} at {ee}"')],
     },
+    "04-heuristic": {
+        "twice the DFA distance": [("        out.append(max(d, 0 if k == 0 else 1 + 3 * (k - 1)))", "        out.append(2 * d)")],
+        "the first change counted three edges away too": [("1 + 3 * (k - 1)", "3 * k")],
+        "the DFA distance alone": [("        out.append(max(d, 0 if k == 0 else 1 + 3 * (k - 1)))", "        out.append(d)")],
+        "several objects moved in one change": [
+            ("[1 + changes[dfa.step(z, m), m] for m in moved(l)]", "[1 + changes[dfa.step(z, m), m] for m in letters if m != l]")],
+    },
     "05-plane-distance": {
         "the Jacobian's sign flipped": [
             ("return d, normal @ np.asarray(J_t, dtype=float)", "return d, -normal @ np.asarray(J_t, dtype=float)")],
@@ -192,6 +199,12 @@ WRONG = {
             ("W[0], w[0] = -J_D, eta * (D - R2)", "W[0], w[0] = J_D, eta * (D - R2)"),
             ("W[1], w[1] = -J_top, eta * d_top", "W[1], w[1] = J_top, eta * d_top")],
     },
+    "05-sphere-row": {
+        "the factor 2 of the squared distance forgotten": [("(-2.0 * r @ np.asarray(J_t", "(-r @ np.asarray(J_t")],
+        "the safe distance forgotten": [("    safe = radius + d_safe\n", "    safe = radius\n")],
+        "the row's sign flipped": [("(-2.0 * r @ np.asarray(J_t", "(2.0 * r @ np.asarray(J_t")],
+        "the squared distance against the plain safe distance": [("eta * (r @ r - safe ** 2)", "eta * (r @ r - safe)")],
+    },
     "06-assemble": {
         "the rows' sign flipped": [("return -normals @ J_t,", "return normals @ J_t,")],
         "the safe distance forgotten": [("eta * (normals @ p - offsets - d_safe)", "eta * (normals @ p - offsets)")],
@@ -205,6 +218,15 @@ WRONG = {
                                               "cp.sum_squares(J @ x + np.asarray(x_tilde, dtype=float))")],
         "an infeasible problem answered with zeros": [
             ('        raise ValueError(f"eq. (2) not solved: {problem.status}")', "        return np.zeros(J.shape[1])")],
+    },
+    "06-link-shelf": {
+        "only the link's far end": [("    for end in (link - 1, link):", "    for end in (link,):")],
+        "only the link's near end": [("    for end in (link - 1, link):", "    for end in (link - 1,):")],
+        "the end effector's Jacobian for every point": [
+            ("J_t = arm.jacobian(q, point=p, link=link)[:3]", "J_t = arm.jacobian(q)[:3]")],
+        "the safe distance forgotten": [
+            ("w.append(eta * (normal @ p - offset - d_safe))", "w.append(eta * (normal @ p - offset))")],
+        "the rows' sign flipped": [("W.append(-normal @ J_t)", "W.append(normal @ J_t)")],
     },
     "07-phases": {
         "a move to inter at the travel height": [
@@ -266,12 +288,17 @@ TRIVIAL = {
     "04-search": "def shortest_path(start, successors, is_goal):\n    return None, None\n",
     "04-plan-extraction": ("def extract_path(parent, goal):\n    return [goal]\n\n\n"
                            "def narrate_step(previous, node):\n    return None\n"),
+    "04-heuristic": "def better_heuristic(nodes, dfa, objects, labels):\n    return [0] * len(nodes)\n",
     "05-plane-distance": "def plane_distance_jacobian(p, J_t, normal, offset):\n    return None\n",
     "05-line-distance": "def line_distance_jacobian(p, J_t, point, direction):\n    return None\n",
     "05-cylinder-switch": ("import numpy as np\n\n\ndef cylinder_switch_rows(D, J_D, R2, d_top, J_top, eta):\n"
                            "    return np.zeros((2, len(J_D))), np.zeros(2)\n"),
+    "05-sphere-row": ("import numpy as np\n\n\ndef sphere_rows(p, J_t, centre, radius, d_safe, eta):\n"
+                      "    return np.zeros((0, np.shape(J_t)[1])), np.zeros(0)\n"),
     "06-assemble": "def assemble_plane_rows(p, J_t, planes, d_safe, eta):\n    return None\n",
     "06-qp": "import numpy as np\n\n\ndef solve_qp(J, x_tilde, W, w, eta, lam, qd_max):\n    return np.zeros(len(qd_max))\n",
+    "06-link-shelf": ("import numpy as np\n\n\ndef link_shelf_rows(q, link, normal, offset, d_safe, eta):\n"
+                      "    return np.zeros((0, 3)), np.zeros(0)\n"),
     "07-phases": "def step_phases(action, ee):\n    return None\n",
     "07-own-task": 'serve_then_pen = "true"\n',
 }
