@@ -117,6 +117,18 @@ WRONG = {
         "Π returns the pairs": [
             ("return {p for p, value in L if value}", "return {(p, value) for p, value in L if value}")],
     },
+    "03-task": {
+        "the spoon's order dropped (it only has to reach the tray)": [
+            ("(!mug@sink U spoon@tray)", "F spoon@tray")],
+        "served and rinsed in any order": [
+            ("F(mug@sink & F mug@pers)", "F mug@sink & F mug@pers")],
+        "the bottle released once the mug is rinsed": [
+            ("(bottle@cold U mug@pers)", "(bottle@cold U mug@sink)")],
+        "the bottle only has to be in the fridge at the start": [
+            ("(bottle@cold U mug@pers)", "bottle@cold")],
+        "the mug kept out of the sink until the spoon is out of it (not on the tray)": [
+            ("(!mug@sink U spoon@tray)", "(!mug@sink U !spoon@sink) & F spoon@tray")],
+    },
     "04-product-successors": {
         "the DFA reads the letter of the node left, not entered": [
             ("if labels.get(w[3][list(objects).index(ap.split(\"@\")[0])]) == ap.split(\"@\")[1])",
@@ -240,6 +252,24 @@ WRONG = {
             ('    if action not in ("GRASP", "PLACE"):\n        raise ValueError(f"unknown action {action!r}")\n'
              '    if ee == "inter":\n        raise ValueError(f"{action} happens at a location, not at inter")\n', "")],
     },
+    "07-place-spot": {
+        "a grid of trial points (misses narrow slots)": [
+            ("    xs = sorted({lo_x, *(b for _, b, _, _ in boxes)})\n    ys = sorted({lo_y, *(d for _, _, _, d in boxes)})",
+             "    xs = [lo_x + (hi_x - lo_x) * k / 10 for k in range(11)]\n"
+             "    ys = [lo_y + (hi_y - lo_y) * k / 10 for k in range(11)]")],
+        "the footprint forgotten at the region's edges": [
+            ("lo_x, hi_x, lo_y, hi_y = cx - hx + fx, cx + hx - fx, cy - hy + fy, cy + hy - fy",
+             "lo_x, hi_x, lo_y, hi_y = cx - hx, cx + hx, cy - hy, cy + hy")],
+        "the footprint forgotten around the others (only the centre kept out)": [
+            ("boxes = [(x - fx - ox - margin, x + fx + ox + margin, y - fy - oy - margin, y + fy + oy + margin)",
+             "boxes = [(x - ox - margin, x + ox + margin, y - oy - margin, y + oy + margin)")],
+        "the margin forgotten": [
+            ("boxes = [(x - fx - ox - margin, x + fx + ox + margin, y - fy - oy - margin, y + fy + oy + margin)",
+             "boxes = [(x - fx - ox, x + fx + ox, y - fy - oy, y + fy + oy)")],
+        "only the region's corners and centre tried": [
+            ("    xs = sorted({lo_x, *(b for _, b, _, _ in boxes)})\n    ys = sorted({lo_y, *(d for _, _, _, d in boxes)})",
+             "    xs = [lo_x, (lo_x + hi_x) / 2, hi_x]\n    ys = [lo_y, (lo_y + hi_y) / 2, hi_y]")],
+    },
     "07-own-task": {
         "after read as 'at the same step or later'": [
             ('"E(salad@pers & X E(salad@pers & pen@pers))"', '"E(salad@pers & E(salad@pers & pen@pers))"')],
@@ -284,6 +314,7 @@ TRIVIAL = {
     "03-successors": "def node_successors(node, objects, locations):\n    return []\n",
     "03-labeling": ("def labeling_of(node, aps, objects, labels):\n    return set()\n\n\n"
                     "def letter_of(L):\n    return set()\n"),
+    "03-task": 'breakfast_task = "true"\n',
     "04-product-successors": "def product_successors(p, dfa, objects, locations, labels):\n    return []\n",
     "04-search": "def shortest_path(start, successors, is_goal):\n    return None, None\n",
     "04-plan-extraction": ("def extract_path(parent, goal):\n    return [goal]\n\n\n"
@@ -300,6 +331,7 @@ TRIVIAL = {
     "06-link-shelf": ("import numpy as np\n\n\ndef link_shelf_rows(q, link, normal, offset, d_safe, eta):\n"
                       "    return np.zeros((0, 3)), np.zeros(0)\n"),
     "07-phases": "def step_phases(action, ee):\n    return None\n",
+    "07-place-spot": "def place_spot(region, footprint, others, margin):\n    return None\n",
     "07-own-task": 'serve_then_pen = "true"\n',
 }
 
