@@ -1,10 +1,16 @@
 """Benchmarks of the sim stage (see labkit.bench): Task 2 on the simulated JACO.
 
 - ``sim_task2_headless``: Task 2 (eq. 8) planned, then executed headless with no frames;
-  simulated time over wall time of the execution, target >= 10x real time.
+  simulated time over wall time of the execution, target >= 40x real time.
+- ``sim_task2_split``: where a headless control step's wall time goes, from one more run
+  with a timer around each part (so it adds a few microseconds a call): the controller
+  (kinematics, rows, QP), the physics step, the PyBullet state written and read (arm and
+  finger resets, link and object poses, the carried object), the clearance monitor, and
+  the rest (the executor's own Python and the log).
 - ``sim_task2_gif``: the same run rendering an overview frame every 20 control steps at
-  320x240 (``ER_TINY_RENDERER``), then the GIF written with Pillow: render time, write
-  time and their sum.
+  320x240 (``ER_TINY_RENDERER``, in two layers: :class:`labkit.sim.camera.Layers`), then
+  the GIF written with Pillow: render time, write time and their sum (target <= 5 s);
+  and one frame rendered whole beside one in two layers, alternately (a ratio row).
 - ``sim_task2_video``: the same run rendering a 640x480 frame every 10 control steps (the
   cadence of ``labkit run --video``: 10 fps, the video lasts as long as the simulated run),
   then the H.264 MP4 written (imageio-ffmpeg's ffmpeg): render, encode and their sum.
@@ -42,6 +48,69 @@ def _run(frame_every: int = 0, frame_size=(320, 240)):
     return ex, wall
 
 
+class _Timers:
+    """Wall time per part of a run, summed: ``wrap(obj, name, part)`` times ``obj.name`` calls."""
+
+    def __init__(self):
+        self.seconds = {}
+
+    def wrap(self, obj, name: str, part: str) -> None:
+        fn, clock, seconds = getattr(obj, name), time.perf_counter, self.seconds
+        seconds.setdefault(part, 0.0)
+
+        def timed(*args, **kwargs):
+            t0 = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                seconds[part] += clock() - t0
+
+        vars(obj)[name] = timed  # an instance attribute (also on a frozen dataclass) shadows the method
+
+
+#: The parts of a control step of :func:`task2_split`: (part, where, methods).
+SPLIT = (
+    ("controller", "controller", ("step",)),
+    ("physics step", "world", ("step",)),
+    ("PyBullet state in/out", "world", ("set_arm", "set_fingers")),
+    ("PyBullet state in/out", "executor", ("link_poses", "_read_objects", "_carry")),
+    ("clearance monitor", "monitor", ("measure",)),
+)
+
+
+def task2_split(quick: bool) -> list:
+    """Task 2 headless with a timer around each part of the control step: wall time per step."""
+    from labkit.execution import Params
+    from labkit.planning import load_scene
+    from labkit.planning.plan import plan_task
+    from labkit.sim.executor import Executor
+    from labkit.sim.world import build_world
+
+    scene = load_scene()
+    plan = plan_task(scene, "task2").plan
+    world = build_world(scene)
+    try:
+        executor = Executor(world, Params())
+        timers, where = _Timers(), {"controller": executor.controller, "world": world, "executor": executor,
+                                    "monitor": executor.monitor}
+        for part, obj, names in SPLIT:
+            for name in names:
+                timers.wrap(where[obj], name, part)
+        t0 = time.perf_counter()
+        ex = executor.execute(plan)
+        wall = time.perf_counter() - t0
+    finally:
+        world.close()
+    steps = len(ex.t)
+    parts = dict(timers.seconds, rest=wall - sum(timers.seconds.values()))
+    rows = [row("sim task2 split: one control step, timed run (wall)", wall / steps, 1, unit="us",
+                note=f"{steps} steps, {ex.sim_seconds / wall:.1f}x real time with the timers")]
+    for part, seconds in parts.items():
+        rows.append(row(f"sim task2 split: {part}", seconds / steps, 1, unit="us",
+                        note=f"{100 * seconds / wall:.0f} % of the step"))
+    return rows
+
+
 def task2_headless(quick: bool) -> list:
     """Task 2 headless: execution wall time, simulated time and the real-time factor."""
     reps = 1 if quick else 3
@@ -55,7 +124,7 @@ def task2_headless(quick: bool) -> list:
         row("sim task2 headless: one control step (wall)", wall / steps, reps, unit="ms",
             note="QP + geometry from PyBullet + fcl clearances of every link to every body + physics step"),
         ratio_row("sim task2 headless: simulated / wall time", sim, wall, reps,
-                  target=">= 10 x", ok=sim / wall >= 10.0),
+                  target=">= 40 x", ok=sim / wall >= 40.0),
     ]
 
 
@@ -71,13 +140,38 @@ def _film(label: str, frame_every: int, frame_size, writer: str, suffix: str, wr
         seconds = time.perf_counter() - t0
         size = path.stat().st_size
     n = len(ex.frames)
+    whole, layered = _frame_times(frame_size)
     return [
         row(f"sim task2 {label}: render frames", ex.render_seconds, 1, unit="s",
-            note=f"{n} frames, {ex.render_seconds / n * 1e3:.1f} ms each (tiny renderer)"),
+            note=f"{n} frames, {ex.render_seconds / n * 1e3:.1f} ms each (tiny renderer, in two layers)"),
         row(f"sim task2 {label}: write {writer}", seconds, 1, unit="s",
             note=f"{size / 1e6:.1f} MB, {note(n, ex.sim_seconds)}"),
-        row(f"sim task2 {label}: render + write", ex.render_seconds + seconds, 1, unit="s"),
+        row(f"sim task2 {label}: render + write", ex.render_seconds + seconds, 1, unit="s",
+            **({"target": "<= 5 s", "ok": ex.render_seconds + seconds <= 5.0} if frame_size == (320, 240) else {})),
+        ratio_row(f"sim task2 {label}: one frame whole / in two layers", whole, layered, 20,
+                  note=f"{whole * 1e3:.1f} ms vs {layered * 1e3:.1f} ms, the overview at the start of Task 2"),
     ]
+
+
+def _frame_times(frame_size) -> tuple:
+    """Median seconds of one overview frame rendered whole and in two layers, alternately in one world."""
+    from labkit.planning import load_scene
+    from labkit.sim.camera import overview_camera, render
+    from labkit.sim.world import build_world
+
+    scene = load_scene()
+    world = build_world(scene)
+    try:
+        camera, times = overview_camera(scene), ([], [])
+        render(world.client, camera, *frame_size)  # its first frame: the layers are made from the second on
+        for _ in range(20):
+            for layered, out in ((False, times[0]), (True, times[1])):
+                t0 = time.perf_counter()
+                render(world.client, camera, *frame_size, layered=layered)
+                out.append(time.perf_counter() - t0)
+    finally:
+        world.close()
+    return statistics.median(times[0]), statistics.median(times[1])
 
 
 def task2_gif(quick: bool) -> list:
@@ -153,5 +247,5 @@ def replan_time(quick: bool) -> list:
     return rows
 
 
-BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_gif": task2_gif, "sim_task2_video": task2_video,
-              "sim_replan": replan_time}
+BENCHMARKS = {"sim_task2_headless": task2_headless, "sim_task2_split": task2_split, "sim_task2_gif": task2_gif,
+              "sim_task2_video": task2_video, "sim_replan": replan_time}

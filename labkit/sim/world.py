@@ -8,7 +8,7 @@ fixed time step, so a run is bit-for-bit repeatable.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as p
@@ -23,6 +23,7 @@ from labkit.sim.urdf import URDF_PATH
 #: Physics time step (s); the executor's control period is a whole number of these.
 TIME_STEP = 0.01
 GRAVITY = -9.81
+_ARM_FORCES = (500.0,) * 6  # N m: the velocity motors carry the arm at the commanded q_dot through a step
 
 
 def _quat_yaw(yaw: float):
@@ -45,28 +46,33 @@ def pose_matrix(position, quaternion) -> np.ndarray:
         [0.0, 0.0, 0.0, 1.0]])
 
 
-def _rotation_coefficients() -> np.ndarray:
-    """``C`` (16, 9) with ``R.ravel() = I.ravel() + outer(q, q).ravel() @ C`` for a unit quaternion q."""
-    C = np.zeros((16, 9))
+def _rotation_coefficients() -> tuple:
+    """``(C, c)``, C (16, 16) and c (16,), with ``T.ravel() = outer(q, q).ravel() @ C + c`` the pose
+    of a unit quaternion q at the origin: ``R = I + ...`` (quadratic in q), the last row (0, 0, 0, 1)."""
+    C = np.zeros((16, 16))
     x, y, z, w = range(4)
     terms = {0: [(-2, y, y), (-2, z, z)], 1: [(2, x, y), (-2, z, w)], 2: [(2, x, z), (2, y, w)],
-             3: [(2, x, y), (2, z, w)], 4: [(-2, x, x), (-2, z, z)], 5: [(2, y, z), (-2, x, w)],
-             6: [(2, x, z), (-2, y, w)], 7: [(2, y, z), (2, x, w)], 8: [(-2, x, x), (-2, y, y)]}
+             4: [(2, x, y), (2, z, w)], 5: [(-2, x, x), (-2, z, z)], 6: [(2, y, z), (-2, x, w)],
+             8: [(2, x, z), (-2, y, w)], 9: [(2, y, z), (2, x, w)], 10: [(-2, x, x), (-2, y, y)]}
     for entry, products in terms.items():
         for c, i, j in products:
             C[4 * i + j, entry] += c
-    return C
+    return C, np.eye(4).ravel()
 
 
-_QUAT_TO_R = _rotation_coefficients()
+_QUAT_TO_T, _UNIT_T = _rotation_coefficients()
 
 
 def pose_matrices(positions, quaternions) -> np.ndarray:
-    """:func:`pose_matrix` of k positions (k, 3) and quaternions (k, 4) at once: (k, 4, 4)."""
+    """:func:`pose_matrix` of k positions (k, 3) and quaternions (k, 4) at once: (k, 4, 4).
+
+    >>> q = (0.0, 0.0, np.sin(np.pi / 8), np.cos(np.pi / 8))
+    >>> bool(np.allclose(pose_matrices([(1.0, 2.0, 3.0)] * 2, [q] * 2), pose_matrix((1.0, 2.0, 3.0), q)))
+    True
+    """
     t, q = np.asarray(positions, float).reshape(-1, 3), np.asarray(quaternions, float).reshape(-1, 4)
-    T = np.zeros((len(t), 4, 4))
-    T[:, :3, :3] = ((q[:, :, None] * q[:, None, :]).reshape(-1, 16) @ _QUAT_TO_R + np.eye(3).ravel()).reshape(-1, 3, 3)
-    T[:, :3, 3], T[:, 3, 3] = t, 1.0
+    T = (np.matmul(q[:, :, None], q[:, None, :]).reshape(-1, 16) @ _QUAT_TO_T + _UNIT_T).reshape(-1, 4, 4)
+    T[:, :3, 3] = t
     return T
 
 
@@ -83,6 +89,7 @@ class World:
     bodies: dict      # object name -> body id
     statics: dict     # "table", wall names -> body id
     person: tuple = ()  # body ids of the person's parts
+    extras: dict = field(default_factory=dict, compare=False, repr=False)  # e.g. the camera's layers
 
     # ---------------------------------------------------------------- robot
     def set_arm(self, q, qd=None, motors: bool = True) -> None:
@@ -91,12 +98,12 @@ class World:
         With ``motors``, the velocity motors get ``qd`` too, so that a physics step carries
         the arm along at that velocity.
         """
-        qd = [0.0] * 6 if qd is None else [float(v) for v in qd]
-        p.resetJointStatesMultiDof(self.robot, self.arm_joints, [[float(v)] for v in q],
-                                   [[v] for v in qd], physicsClientId=self.client)
+        q = np.asarray(q, dtype=float).reshape(-1, 1)
+        qd = np.zeros((len(q), 1)) if qd is None else np.asarray(qd, dtype=float).reshape(-1, 1)
+        p.resetJointStatesMultiDof(self.robot, self.arm_joints, q.tolist(), qd.tolist(), physicsClientId=self.client)
         if motors:
-            p.setJointMotorControlArray(self.robot, self.arm_joints, p.VELOCITY_CONTROL,
-                                        targetVelocities=qd, forces=[500.0] * 6, physicsClientId=self.client)
+            p.setJointMotorControlArray(self.robot, self.arm_joints, p.VELOCITY_CONTROL, targetVelocities=qd.ravel().tolist(),
+                                        forces=_ARM_FORCES, physicsClientId=self.client)
 
     def set_fingers(self, angles) -> None:
         """Put the three proximal finger joints at ``angles`` (rad, 0 = open; scalar or 3)."""
@@ -130,9 +137,19 @@ class World:
         p.stepSimulation(physicsClientId=self.client)
 
     def close(self) -> None:
-        """Disconnect the PyBullet client."""
+        """Disconnect the PyBullet client (and what was made for it, e.g. the camera's layers)."""
+        for extra in self.extras.values():
+            extra.close()
+        self.extras.clear()
+        if OPEN.get(self.client) is self:
+            del OPEN[self.client]
         if p.isConnected(self.client):
             p.disconnect(self.client)
+
+
+#: The worlds built and not closed yet, by PyBullet client (the layered renderer of
+#: :func:`labkit.sim.camera.render` looks them up).
+OPEN = {}
 
 
 def _box(client, centre, size, rgba, mass=0.0, collide=True, yaw=0.0):
@@ -222,6 +239,7 @@ def build_world(scene, arrangement: dict | None = None, q=None) -> World:
     for j in range(p.getNumJoints(robot, physicsClientId=client)):  # no motor fights the resets
         p.changeDynamics(robot, j, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
     world = World(client, scene, robot, arm_joints, finger_joints, links, bodies, statics, tuple(person_ids))
+    OPEN[client] = world
     world.set_arm(home_configuration(scene) if q is None else q)
     world.set_fingers(0.0)
     return world
