@@ -71,7 +71,7 @@ def spot_free(region, footprint, others, margin, eps: float = 1e-12) -> bool:
         blocked = sorted((b[2], b[3]) for b in boxes if b[0] + eps < x < b[1] - eps)
         y = lo_y
         for a, b in blocked:
-            if a - eps >= y:
+            if a >= y - eps:  # y lies on or below this box's open lower side: free
                 break
             y = max(y, b)
         if y <= hi_y:
