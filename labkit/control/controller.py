@@ -168,7 +168,8 @@ class StepResult:
     switched-off cylinder row), ``residual = w - W qdot`` (>= 0 when the row holds) and
     ``active`` (on and tight to 1e-6), these three computed when first read. ``qp`` is the
     step's eq. (2) problem (after a ``"relaxed"`` command its region rows show negative
-    residuals); ``seconds`` the solvers' wall time.
+    residuals); ``seconds`` the solvers' wall time; ``yaw_error`` the sine ``e_y`` of the
+    hand's yaw error of a goal with a ``grip_axis`` (module docstring; None without one).
     """
 
     qdot: np.ndarray
@@ -182,6 +183,7 @@ class StepResult:
     qp: QP
     seconds: float
     gaps: tuple = field(default=(), repr=False)  # (RowPass, gap): what `clearance` is computed from
+    yaw_error: float | None = None
 
     @cached_property
     def clearance(self) -> np.ndarray:
@@ -330,7 +332,8 @@ class Controller:
             if ql[j] < lo_edge or ql[j] > hi_edge:
                 self._limit_row(i, j, ql[j], lo_edge, hi_edge, A, b)
         if goal.grip_axis is not None:  # the yaw term (module docstring), one more cost row
-            row, value, _ = yaw_row(*self._kin.pose_jacobian(ql), goal.grip_axis, self._sqrt_w_yaw, self.eta)
+            row, value, self._yaw_error = yaw_row(*self._kin.pose_jacobian(ql), goal.grip_axis, self._sqrt_w_yaw,
+                                                  self.eta)
             A, b = np.vstack([A, row]), np.append(b, value)
         lower, upper = self._box(ql)
         position = Ph[0, :3].copy()
@@ -366,6 +369,7 @@ class Controller:
         region rows' ``residual`` is then negative by the relaxation. If even that is
         infeasible: ``q_dot = 0`` with ``"infeasible-safe-stop"`` (or ``"solver-failed"``).
         """
+        self._yaw_error = None
         qp, x_tilde, down, p, gap, on = self._assemble(q, goal)
         sol, status, seconds = self._solver.solve(qp), "optimal", 0.0
         if sol.status != "optimal":
@@ -378,7 +382,8 @@ class Controller:
             qdot = np.zeros(self.arm.n)
             status = "infeasible-safe-stop" if sol.status == "infeasible" else "solver-failed"
         seconds += sol.seconds
-        return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._names, on, qp, seconds, (self._rows, gap))
+        return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._names, on, qp, seconds, (self._rows, gap),
+                          self._yaw_error)
 
 
 def yaw_row(pose, jac, grip_axis, weight: float = 1.0, eta: float = 1.0) -> tuple:

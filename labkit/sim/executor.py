@@ -51,7 +51,6 @@ import numpy as np
 import pybullet as p
 
 from labkit.control import Controller
-from labkit.control.controller import yaw_row
 from labkit.errors import SimulationError
 from labkit.execution import (CONTROL_PERIOD, DisplaceError, Params, RegionBlocked, Replan, changes, grip_axis,
                               motion_phases, reach_goal, replan, start_location)
@@ -121,7 +120,9 @@ class Executor:
         self.held, self.grasp_pose, self.offset = None, None, 0.0  # offset: EE z - held object's bottom z
         self.grip = None          # the object being grasped, carried or placed (grip pairs of the monitor)
         self.moved_by_hand = []   # objects a displacement moved
-        self.fingers, self._fingers_set = np.zeros(3), np.zeros(3)
+        self.fingers, self._fingers_set = np.zeros(3), [0.0] * 3
+        self._substeps = int(round(CONTROL_PERIOD / TIME_STEP))
+        self._body_ids = tuple(world.bodies.values())
         self.k = 0                                                  # control steps so far
         self.frame_every = frame_every
         self.monitor = ClearanceMonitor(static_parts(scene), {o.name: o.size for o in scene.objects},
@@ -135,6 +136,7 @@ class Executor:
             if closeups else None
         self._goal_key, self._goal = None, None
         self._object_index = {name: i for i, name in enumerate(world.bodies)}
+        self._locate = Locator(scene)
         world.set_arm(self.q)
         world.set_fingers(self.fingers)
         self._read_objects()
@@ -143,12 +145,19 @@ class Executor:
         self.completed = False
 
     # ------------------------------------------------------------ reading the simulator
-    def _read_objects(self) -> None:
-        """Object poses from PyBullet: ``self.states`` (k, 7) position + quaternion, ``self.poses`` (4x4)."""
-        client = self.world.client
-        self.states = np.array([sum(p.getBasePositionAndOrientation(b, physicsClientId=client), ())
-                                for b in self.world.bodies.values()], dtype=float)
-        self.poses = dict(zip(self.world.bodies, pose_matrices(self.states[:, :3], self.states[:, 3:])))
+    def _read_objects(self, links=None):
+        """Object poses from PyBullet: ``self.states`` (k, 7) position + quaternion, ``self.poses`` (4x4);
+        with ``links``, the link states of :meth:`link_poses` turned into poses in the same pass (returned)."""
+        client, get = self.world.client, p.getBasePositionAndOrientation
+        states = [sum(get(b, physicsClientId=client), ()) for b in self._body_ids]
+        if links is not None:
+            states += [s[4] + s[5] for s in links]
+        states = np.array(states, dtype=float)
+        T = pose_matrices(states[:, :3], states[:, 3:])
+        k = len(self._body_ids)
+        self.states = states[:k]
+        self.poses = dict(zip(self.world.bodies, T[:k]))
+        return T[k:]
 
     def object_poses(self) -> dict:
         """World pose (4x4) of every object, read from PyBullet."""
@@ -157,16 +166,24 @@ class Executor:
     def arrangement(self) -> dict:
         """Object -> location observed in the simulator (``inter`` when held, None when nowhere),
         from the poses read this control step."""
-        return {name: INTER if name == self.held else self.scene.locate(T[:3, 3])
-                for name, T in self.poses.items()}
+        found = dict(zip(self.world.bodies, self._locate(self.states[:, :3])))
+        if self.held is not None:
+            found[self.held] = INTER
+        return found
 
     def link_poses(self) -> np.ndarray:
         """World poses (k, 4, 4) of the monitor's links, read from PyBullet (the hand's position
         and quaternion are kept in ``self._hand_state``)."""
+        states = self._link_states()
+        return pose_matrices([s[4] for s in states], [s[5] for s in states])
+
+    def _link_states(self) -> tuple:
+        """PyBullet's link states of the monitor's links (the hand's position and quaternion kept in
+        ``self._hand_state``)."""
         states = p.getLinkStates(self.world.robot, self._link_ids, computeForwardKinematics=True,
                                  physicsClientId=self.world.client)
         self._hand_state = states[self._hand][4:6]
-        return pose_matrices([s[4] for s in states], [s[5] for s in states])
+        return states
 
     # ------------------------------------------------------------ one control period
     def tick(self, qd, index: int, support=False) -> None:
@@ -181,21 +198,22 @@ class Executor:
                 self._move(m)
                 by.append(f"--move {m.text()}")
         world.set_arm(self.q, qd)
-        if np.any(self.fingers != self._fingers_set):
+        fingers = self.fingers.tolist()
+        if fingers != self._fingers_set:
             world.set_fingers(self.fingers)
-            self._fingers_set = self.fingers.copy()
-        for _ in range(int(round(CONTROL_PERIOD / TIME_STEP))):
+            self._fingers_set = fingers
+        for _ in range(self._substeps):
             world.step()
         self.q = self.q + CONTROL_PERIOD * qd
         world.set_arm(self.q, qd, motors=False)  # the next period sets the motors again
-        links = self.link_poses()
+        states = self._link_states()
         if self.held is not None:
             self._carry(*self._hand_state)
-        self._read_objects()
+        links = self._read_objects(states)
         self._notice(by)
         measure = self.monitor.measure(links, self.poses, held=self.held, grip=self.grip,
                                        support=support and self.held is not None)
-        self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, links[self._hand][:3, 3], self.fingers,
+        self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, self._hand_state[0], self.fingers,
                           index, measure, self.states)
         if self.frame_every and self.k % self.frame_every == 0:
             self.recorder.frame(self._banner())
@@ -284,9 +302,8 @@ class Executor:
         height = max(0.0, abs(result.task_error) - tol)
         tilt = max(0.0, result.down_error - params.angle_tol)
         yaw = 0.0
-        if goal.grip_axis is not None:
-            pose, jac = self.arm.kinematics(self.q)
-            yaw = max(0.0, abs(asin(max(-1.0, min(1.0, yaw_row(pose, jac, goal.grip_axis)[2])))) - params.yaw_tol)
+        if result.yaw_error is not None:
+            yaw = max(0.0, abs(asin(max(-1.0, min(1.0, result.yaw_error)))) - params.yaw_tol)
         return outside + height + ANGLE_SCALE * (tilt + yaw), outside, height, tilt, yaw
 
     def reach(self, phase, step, target, support, where: str) -> None:
@@ -380,11 +397,6 @@ class Executor:
         record.place = {"object": target, "release_position_m": [round(float(v), 6) for v in self.poses[target][:3, 3]]}
         self._move_fingers(np.zeros(3), record.index, support)
 
-    def _deepest(self, index: int) -> float:
-        """The deepest penetration (m) logged during plan step ``index``."""
-        rows = self.recorder.rows
-        return float(max((pen for pen, k in zip(rows["penetration"], rows["step"]) if k == index), default=0.0))
-
     def _move_fingers(self, goal, index: int, support) -> None:
         step = self.params.finger_speed * CONTROL_PERIOD
         while np.any(np.abs(self.fingers - goal) > 1e-9):
@@ -442,7 +454,7 @@ class Executor:
                 self._placed(record, target)
             raise
         if step.action == GRASP:  # the deepest any link went into any body, closing and lifting
-            record.grasp["max_penetration_m"] = self._deepest(step.index)
+            record.grasp["max_penetration_m"] = self.recorder.deepest(step.index)
         if step.action == PLACE:
             self._placed(record, target)
 
@@ -521,6 +533,31 @@ def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 
     """Run ``plan`` in ``world`` with a fresh :class:`Executor`; its log (see :meth:`Executor.execute`)."""
     executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups, moves, replan)
     return executor.execute(plan, on_step, raise_on_failure)
+
+
+class Locator:
+    """:meth:`Scene.locate <labkit.planning.Scene.locate>` of k positions at once: the first
+    location whose region box holds each position (from 1 cm below the table top to the box's
+    top), or None.
+
+    >>> from labkit.planning import load_scene
+    >>> scene = load_scene()
+    >>> Locator(scene)([scene.location("heat").centre, (0.0, 0.0, 2.0)])
+    ['heat', None]
+    """
+
+    def __init__(self, scene):
+        boxes = [loc.box() for loc in scene.locations]
+        inf = (np.inf,) * 3   # a last box that holds everything: no location
+        self._lo = np.array([(lo[0], lo[1], lo[2] - 0.01) for lo, _ in boxes] + [tuple(-v for v in inf)])
+        self._hi = np.array([hi for _, hi in boxes] + [inf])
+        self._names = [loc.name for loc in scene.locations] + [None]
+
+    def __call__(self, positions) -> list:
+        P = np.asarray(positions, dtype=float)[:, None, :]
+        first = ((P >= self._lo) & (P <= self._hi)).all(axis=2).argmax(axis=1)
+        names = self._names
+        return [names[i] for i in first.tolist()]
 
 
 def _constraint(row: str) -> str:

@@ -101,28 +101,52 @@ class Execution:
 
 
 class Recorder:
-    """Rows of one run, appended every control step; frames rendered by ``render()``."""
+    """Rows of one run, written every control step into preallocated arrays (grown by doubling);
+    frames rendered by ``render()``."""
 
+    #: The per-step columns and their widths (``objects``, ``object_quats``: per object).
     KEYS = ("t", "q", "qd", "ee", "fingers", "step", "clearance", "link_clearance", "penetration", "grip",
             "objects", "object_quats")
 
-    def __init__(self, clearance_names: tuple, link_names: tuple, object_names: tuple, render=None):
+    def __init__(self, clearance_names: tuple, link_names: tuple, object_names: tuple, render=None,
+                 capacity: int = 4096):
         self.clearance_names, self.link_names = tuple(clearance_names), tuple(link_names)
         self.object_names = tuple(object_names)
-        self.rows = {key: [] for key in self.KEYS}
+        k = len(self.object_names)
+        widths = (1, 6, 6, 3, 3, 1, len(self.clearance_names), len(self.link_names), 1, 1, 3 * k, 4 * k)
+        edges = np.cumsum((0,) + widths).tolist()
+        self._columns = {key: (a, b) for key, a, b in zip(self.KEYS, edges, edges[1:])}
+        self._data, self.n = np.empty((capacity, edges[-1])), 0
+        self._pose_columns = np.r_[[c + 7 * i for i in range(k) for c in range(3)],
+                                   [c + 7 * i for i in range(k) for c in range(3, 7)]].astype(int)
         self._render, self.frames, self.render_seconds = render, [], 0.0
         self.closeups = []
 
     def add(self, t: float, q, qd, ee, fingers, step: int, measure, poses) -> None:
         """One control step's row: ``measure`` a :class:`~labkit.sim.clearance.Measure`,
-        ``poses`` (objects, 7) positions and quaternions (arrays are copied)."""
-        r = self.rows
-        poses = np.array(poses, dtype=float).reshape(-1, 7)
-        for key, value in (("t", t), ("q", q), ("qd", qd), ("ee", ee), ("fingers", fingers), ("step", step),
-                           ("clearance", measure.by_body), ("link_clearance", measure.by_group),
-                           ("penetration", measure.penetration), ("grip", measure.grip),
-                           ("objects", poses[:, :3]), ("object_quats", poses[:, 3:])):
-            r[key].append(np.array(value, dtype=float) if key not in ("t", "step", "penetration", "grip") else value)
+        ``poses`` (objects, 7) positions and quaternions (values are copied)."""
+        if self.n == len(self._data):
+            self._data = np.concatenate([self._data, np.empty_like(self._data)])
+        row, c = self._data[self.n], self._columns
+        row[0], row[c["step"][0]], row[c["penetration"][0]], row[c["grip"][0]] = t, step, measure.penetration, \
+            measure.grip
+        for key, value in (("q", q), ("qd", qd), ("ee", ee), ("fingers", fingers), ("clearance", measure.by_body),
+                           ("link_clearance", measure.by_group)):
+            a, b = c[key]
+            row[a:b] = value
+        a = c["objects"][0]
+        row[a:] = np.asarray(poses, dtype=float).reshape(-1)[self._pose_columns]
+        self.n += 1
+
+    def column(self, key: str) -> np.ndarray:
+        """The rows so far of one of :data:`KEYS` (steps, width), a view."""
+        a, b = self._columns[key]
+        return self._data[:self.n, a:b]
+
+    def deepest(self, step: int) -> float:
+        """The deepest penetration (m) logged during plan step ``step``."""
+        pen, of = self.column("penetration")[:, 0], self.column("step")[:, 0]
+        return float(pen[of == step].max(initial=0.0))
 
     def frame(self, banner: str | None = None) -> None:
         """Render one frame now, with ``banner`` written across its top if given (its wall time
@@ -138,17 +162,17 @@ class Recorder:
 
     def execution(self, steps: list, error: str | None, minima=None) -> Execution:
         """The finished log; ``minima`` is the monitor's ``(by_group, by_body)``."""
-        r, k = self.rows, len(self.object_names)
+        k = len(self.object_names)
 
-        def rows(key, *shape, dtype=float):
-            return np.array(r[key], dtype=dtype).reshape(-1, *shape)
+        def rows(key, *shape):
+            return self.column(key).reshape(-1, *shape).copy()
 
         by_group, by_body = minima if minima is not None else ((np.inf,) * len(self.link_names),
                                                                 (np.inf,) * len(self.clearance_names))
-        return Execution(steps, np.array(r["t"], dtype=float), rows("q", 6), rows("qd", 6), rows("ee", 3),
-                         np.array(r["step"], dtype=int), rows("clearance", len(self.clearance_names)),
+        return Execution(steps, rows("t"), rows("q", 6), rows("qd", 6), rows("ee", 3),
+                         rows("step").astype(int), rows("clearance", len(self.clearance_names)),
                          self.clearance_names, rows("link_clearance", len(self.link_names)), self.link_names,
-                         np.array(r["penetration"], dtype=float), np.array(r["grip"], dtype=float),
+                         rows("penetration"), rows("grip"),
                          rows("objects", k, 3), rows("object_quats", k, 4), self.object_names, rows("fingers", 3),
                          dict(zip(self.link_names, map(float, by_group))),
                          dict(zip(self.clearance_names, map(float, by_body))),
