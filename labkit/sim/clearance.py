@@ -73,19 +73,18 @@ def _transform(T) -> fcl.Transform:
     return fcl.Transform(T[:3, :3], T[:3, 3])
 
 
-def _shift(T, T0, reach) -> np.ndarray:
+def _shift(T, T0, reach_one) -> np.ndarray:
     """How far (m) any point of each shape moved from poses ``T0`` to ``T`` (k, 4, 4), at most:
-    ``|dt| + |dR|_F reach``, ``reach`` (k,) the farthest point from the shape's origin."""
-    d = T[:, :3] - T0[:, :3]
+    ``|dt| + |dR|_F reach``, ``reach_one`` (k, 2) the farthest point from each shape's origin, and 1."""
+    d = (T - T0).reshape(-1, 16)
     d *= d
-    rotation_translation = np.sqrt(d.sum(axis=1) @ _R_T)  # (k, 2): |dR|_F, |dt|
-    return rotation_translation[:, 0] * reach + rotation_translation[:, 1]
+    return np.einsum("ij,ij->i", np.sqrt(d @ _POSE_R_T), reach_one)
 
 
-#: Sums a pose's squared changes per column (k, 4) into those of R and of t (k, 2).
-_R_T = np.array([[1.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
-#: The same for a relative pose (R | t) flattened row by row (12,).
-_ROTATION_TRANSLATION = np.tile(_R_T, (3, 1))
+#: Sums a relative pose's squared changes, (R | t) flattened row by row (12,), into those of R and of t (2,).
+_ROTATION_TRANSLATION = np.tile([[1.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]], (3, 1))
+#: The same for a whole 4x4 pose flattened (16,): its last row does not change.
+_POSE_R_T = np.vstack([_ROTATION_TRANSLATION, np.zeros((4, 2))])
 
 
 def covering_spheres(kind: str, size) -> tuple:
@@ -247,8 +246,10 @@ class ClearanceMonitor:
         self._weight[[i for i, s in enumerate(shapes) if s.kind == "cylinder"]] = [0, 0, 1, 1] * 3
         reach = [np.linalg.norm(np.asarray(s.size) / 2) if s.kind == "box" else s.size[1] / 2 + s.size[0] for s in shapes]
         part_reach = [float(np.linalg.norm(h)) + r for h, r in zip(self._half, self._round)]
-        self._reach_all = np.array(reach + [0.0] + part_reach)  # the movers' (the held object's set when it
-        self._reach = self._reach_all[:n + 1]                    # changes), then the parts'
+        # the movers' reach (the held object's set when it changes), then the parts', each beside a 1
+        self._reach_one = np.column_stack([reach + [0.0] + part_reach, np.ones(len(reach) + 1 + len(part_reach))])
+        self._pairs = {}  # the flat indices of a set of candidate pairs -> (ms, js, their weights and reach_one)
+        self._n_parts = len(kinds)
         self._run_group = np.full(len(self.groups), np.inf)
         self._run_body = np.full(len(self.bodies), np.inf)
         self._thresholds = {}  # (held, grip, support) -> the threshold of each pair
@@ -313,8 +314,9 @@ class ClearanceMonitor:
         if held != self._held:  # another object in the gripper: its old distances are void
             self._rel[n], self._val[n] = np.nan, np.nan
             self._held = held
-            self._reach[n] = float(np.linalg.norm(self._sizes[held]) / 2) if held else 0.0
+            self._reach_one[n, 0] = float(np.linalg.norm(self._sizes[held]) / 2) if held else 0.0
             self._bounds = None
+            self._pairs.clear()
         skip, gripping, measured = self._mode(held, grip, support and held is not None)
         if held is not None:
             movers[n] = object_poses[held]
@@ -330,9 +332,9 @@ class ClearanceMonitor:
                 threshold[gripping] = CUTOFF
                 threshold[skip] = -np.inf
                 self._thresholds[mode] = threshold
-            ms, js = np.nonzero(D < threshold)
-            if len(ms):
-                self._refine(D, ms, js, threshold[ms, js], n)
+            flat = np.flatnonzero(D < threshold)
+            if len(flat):
+                self._refine(D, flat, threshold.take(flat), n)
         D[skip] = np.inf
         penetration = max(0.0, -float(D[:n].min()))
         grip_d = float(D[gripping].min()) if grip is not None else np.inf
@@ -365,10 +367,10 @@ class ClearanceMonitor:
         each mover and each part has moved since (the Hausdorff distance of its shape)."""
         movers, parts_T = self._movers, self._parts_T
         if self._bounds is not None:
-            s = _shift(self._poses, self._at, self._reach_all)
-            mover_s, part_s = s[:n + 1], s[n + 1:]
-            if mover_s.max() + part_s.max() <= REFRESH:
-                return self._bounds - (mover_s[:, None] + part_s)
+            s = _shift(self._poses, self._at, self._reach_one)
+            shift = s[:n + 1, None] + s[n + 1:]   # its largest: the largest mover's shift and part's
+            if shift.max() <= REFRESH:
+                return self._bounds - shift
         if self._held is None:
             bounds = np.empty((n + 1, len(parts_T)))
             bounds[:n] = self._covers[None].bounds(movers[:n], parts_T, self._half, self._round)
@@ -378,39 +380,49 @@ class ClearanceMonitor:
         self._bounds, self._at = bounds, self._poses.copy()
         return bounds.copy()
 
-    def _refine(self, D, ms, js, threshold, n) -> None:
-        """Exact distances where the bounds in ``D`` of the pairs ``(ms, js)`` are below ``threshold``.
+    def _refine(self, D, flat, threshold, n) -> None:
+        """Exact distances where the bounds in ``D`` of the pairs ``flat`` (flat indices into
+        ``D``) are below ``threshold``.
 
         A pair computed before has moved, relative to each other, by at most ``shift`` (the
         Hausdorff distance of the mover's shape between then and now): below :data:`REUSE`
         its last distance is kept; if its last distance less ``shift`` is still at or above
         the threshold, that is the pair's (tighter) bound; otherwise fcl computes it.
         """
+        key = flat.tobytes()
+        pairs = self._pairs.get(key)
+        if pairs is None:
+            ms, js = np.divmod(flat, self._n_parts)
+            pairs = self._pairs[key] = ms, js, self._weight[ms], self._reach_one[ms]
+        ms, js, weight, reach_one = pairs
         movers, parts_T = self._movers, self._parts_T
         A, B = movers[ms, :3], parts_T[js, :3]
         A[:, :, 3] -= B[:, :, 3]
         rel = np.matmul(B[:, :, :3].transpose(0, 2, 1), A).reshape(-1, 12)  # the mover in the part's frame
-        rel *= self._weight[ms]
-        change = rel - self._rel[ms, js]
+        rel *= weight
+        rels = self._rel.reshape(-1, 12)
+        change = rel - rels[flat]
         change *= change
-        rotation_translation = np.sqrt(change @ _ROTATION_TRANSLATION)  # |dR|_F, |dt|
-        shift = rotation_translation[:, 1] + rotation_translation[:, 0] * self._reach[ms]
-        last = self._val[ms, js]
+        shift = np.einsum("ij,ij->i", np.sqrt(change @ _ROTATION_TRANSLATION), reach_one)  # |dR|_F reach + |dt|
+        last = self._val.take(flat)
         keep = shift < REUSE
         bound = last - shift
-        need = ~keep & ~(bound >= threshold)  # NaN (never computed) is needed
-        distance, Result, held_shape, n_static = fcl.distance, fcl.DistanceResult, self._held_shapes.get(self._held), \
-            self._n_static
-        for i in np.flatnonzero(need).tolist():
-            m, j = int(ms[i]), int(js[i])
-            a = self._robot.place(m, movers[m]) if m < n else held_shape.place(0, movers[m])
-            b = self._parts.place(j, parts_T[j]) if j >= n_static else self._parts.objects[j]
-            result = Result()
-            distance(a, b, _REQUEST, result)
-            last[i] = result.min_distance
-        self._val[ms[need], js[need]] = last[need]
-        self._rel[ms[need], js[need]] = rel[need]
-        D[ms, js] = np.where(need | keep, last, np.maximum(D[ms, js], bound))
+        exact = keep | (bound >= threshold)
+        need = np.flatnonzero(~exact)  # NaN (never computed) is needed
+        if len(need):
+            distance, Result, held_shape, n_static = fcl.distance, fcl.DistanceResult, \
+                self._held_shapes.get(self._held), self._n_static
+            for i, m, j in zip(need.tolist(), ms[need].tolist(), js[need].tolist()):
+                a = self._robot.place(m, movers[m]) if m < n else held_shape.place(0, movers[m])
+                b = self._parts.place(j, parts_T[j]) if j >= n_static else self._parts.objects[j]
+                result = Result()
+                distance(a, b, _REQUEST, result)
+                last[i] = result.min_distance
+            done = flat[need]
+            self._val.put(done, last[need])
+            rels[done] = rel[need]
+            keep[need] = True
+        D.put(flat, np.where(keep, last, np.maximum(D.take(flat), bound)))
 
     def overlaps(self, name: str, T, link_poses, object_poses: dict, ignore=()) -> list:
         """Where object ``name``'s box at pose ``T`` would be inside another body or a robot link:
