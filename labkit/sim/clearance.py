@@ -210,6 +210,9 @@ class ClearanceMonitor:
         self._poses = np.tile(np.eye(4), (n + 1 + len(parts) + len(objects), 1, 1))  # the movers, then the parts
         self._movers = self._poses[:n + 1]  # the robot's shapes, then the held object
         self._movers[:n] = [np.asarray(base, float) @ s.pose for s in shapes]  # the base's stay there
+        if np.any(np.diff(self._moving) != 1) or (len(self._moving) and self._moving[-1] != n - 1):
+            raise ValueError("ClearanceMonitor: the base link's shapes must come first")
+        self._moving_T = self._movers[self._moving[0]:n] if len(self._moving) else self._movers[:0]
         self._robot = _Shapes([s.kind for s in shapes], [s.size for s in shapes])
         self._group = np.array([group_of[s.link] for s in shapes] + [len(LINK_GROUPS)])
         self._group_starts = np.flatnonzero(np.r_[True, np.diff(self._group) != 0])
@@ -310,7 +313,7 @@ class ClearanceMonitor:
         n = len(movers) - 1
         if self.objects:
             parts_T[n_static:] = [object_poses[o] for o in self.objects]
-        movers[self._moving] = np.matmul(np.asarray(link_poses, float)[self._link_of], self._local)
+        np.matmul(np.asarray(link_poses, float)[self._link_of], self._local, out=self._moving_T)
         if held != self._held:  # another object in the gripper: its old distances are void
             self._rel[n], self._val[n] = np.nan, np.nan
             self._held = held

@@ -98,11 +98,12 @@ class World:
         With ``motors``, the velocity motors get ``qd`` too, so that a physics step carries
         the arm along at that velocity.
         """
-        q = np.asarray(q, dtype=float).reshape(-1, 1)
-        qd = np.zeros((len(q), 1)) if qd is None else np.asarray(qd, dtype=float).reshape(-1, 1)
-        p.resetJointStatesMultiDof(self.robot, self.arm_joints, q.tolist(), qd.tolist(), physicsClientId=self.client)
+        q = np.asarray(q, dtype=float).ravel().tolist()
+        qd = [0.0] * len(q) if qd is None else np.asarray(qd, dtype=float).ravel().tolist()
+        p.resetJointStatesMultiDof(self.robot, self.arm_joints, [[v] for v in q], [[v] for v in qd],
+                                   physicsClientId=self.client)
         if motors:
-            p.setJointMotorControlArray(self.robot, self.arm_joints, p.VELOCITY_CONTROL, targetVelocities=qd.ravel().tolist(),
+            p.setJointMotorControlArray(self.robot, self.arm_joints, p.VELOCITY_CONTROL, targetVelocities=qd,
                                         forces=_ARM_FORCES, physicsClientId=self.client)
 
     def set_fingers(self, angles) -> None:
@@ -157,6 +158,22 @@ def _box(client, centre, size, rgba, mass=0.0, collide=True, yaw=0.0):
     vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=client)
     col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client) if collide else -1
     return p.createMultiBody(mass, col, vis, centre, _quat_yaw(yaw), physicsClientId=client)
+
+
+def _patches(client, locations, top: float) -> int | None:
+    """The coloured patch of each region of interest (Figure 5) on the table top, visual only: one
+    body of one shape per region (a body costs the physics step ~0.5 us even without a collider)."""
+    locations = list(locations)
+    if not locations:
+        return None
+    shapes = p.createVisualShapeArray(shapeTypes=[p.GEOM_BOX] * len(locations),
+                                      halfExtents=[[loc.size[0] / 2, loc.size[1] / 2, 0.001] for loc in locations],
+                                      visualFramePositions=[[loc.centre[0], loc.centre[1], top + 0.001]
+                                                            for loc in locations], physicsClientId=client)
+    body = p.createMultiBody(0.0, -1, shapes, (0.0, 0.0, 0.0), physicsClientId=client)
+    for k, loc in enumerate(locations):
+        p.changeVisualShape(body, -1, shapeIndex=k, rgbaColor=list(loc.rgba[:3]) + [1.0], physicsClientId=client)
+    return body
 
 
 def _part(client, part) -> int:
@@ -214,10 +231,7 @@ def build_world(scene, arrangement: dict | None = None, q=None) -> World:
         else:
             statics[part.body] = body
     top = scene.table.top
-    for loc in scene.locations:  # the coloured patches of Figure 5 (visual only)
-        rgba = list(loc.rgba[:3]) + [1.0]
-        _box(client, (loc.centre[0], loc.centre[1], top + 0.001), (loc.size[0], loc.size[1], 0.002),
-             rgba, collide=False)
+    _patches(client, scene.locations, top)
     arrangement = dict(scene.initial if arrangement is None else arrangement)
     bodies = {}
     for obj in scene.objects:
