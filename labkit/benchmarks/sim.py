@@ -73,7 +73,7 @@ SPLIT = (
     ("controller", "controller", ("step",)),
     ("physics step", "world", ("step",)),
     ("PyBullet state in/out", "world", ("set_arm", "set_fingers")),
-    ("PyBullet state in/out", "executor", ("link_poses", "_read_objects", "_carry")),
+    ("PyBullet state in/out", "executor", ("_link_states", "_read_objects", "_carry")),
     ("clearance monitor", "monitor", ("measure",)),
 )
 

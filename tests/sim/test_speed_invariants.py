@@ -66,32 +66,82 @@ def _monitor_inputs(scene, task):
     return calls, ex, plan
 
 
-def test_the_fast_monitor_gives_the_figures_of_the_exact_one():
+#: fcl's own error (m) on a cylinder 0.3 m from a box: on this run it once answered 0.32384 m for a wrist
+#: cylinder and the meat, 2.7 mm above the true distance (0.32110 m, by dense sampling), one step before and
+#: after it was right; a lower bound from that value is off by as much. Near pairs (below CUTOFF) agree.
+FCL_ERROR = 3e-3
+
+
+def _replay(scene, calls, exact: bool):
+    """A fresh monitor (fast or exact) fed the recorded calls: its measures and run minima."""
+    monitor = ClearanceMonitor(static_parts(scene), {o.name: o.size for o in scene.objects},
+                               base=scene.robot.pose(), exact=exact)
+    measures = [monitor.measure(links, poses, held=held, grip=grip, support=support)
+                for links, poses, held, grip, support in calls]
+    return measures, monitor.minima(), monitor.max_penetration
+
+
+@pytest.fixture(scope="module")
+def meat_run():
+    """Every monitor call of a whole run of ``E meat@heat`` (a grasp, the lift, the carry, the place)."""
     scene = load_scene()
     calls, ex, plan = _monitor_inputs(scene, "E meat@heat")
-    grasp = next(s.index for s in plan.steps if s.action == GRASP)
-    rows = np.flatnonzero(ex.step_of >= grasp)
-    window = calls[rows[0]:rows[0] + 900]   # the descent, the closing fingers, the lift, the carry
-    assert any(c[2] for c in window) and any(not c[2] for c in window)
-    monitors = [ClearanceMonitor(static_parts(scene), {o.name: o.size for o in scene.objects},
-                                 base=scene.robot.pose(), exact=exact) for exact in (False, True)]
+    assert any(c[2] for c in calls) and any(not c[2] for c in calls) and len(calls) > 1000
+    return scene, calls, _replay(scene, calls, exact=True)
+
+
+def _agree(fast, exact) -> int:
+    """Assert the fast monitor's figures are the exact one's (module docstring); the exact values compared."""
     near = 0
-    for links, poses, held, grip, support in window:
-        fast, exact = (m.measure(links, poses, held=held, grip=grip, support=support) for m in monitors)
-        for a, b in ((fast.by_body, exact.by_body), (fast.by_group, exact.by_group),
-                     (np.array([fast.grip]), np.array([exact.grip]))):
+    for f, e in zip(fast[0], exact[0]):
+        for a, b in ((f.by_body, e.by_body), (f.by_group, e.by_group), (np.array([f.grip]), np.array([e.grip]))):
             below = b < CUTOFF
             near += int(below.sum())
             # exact below CUTOFF, a lower bound above it (both up to a value kept while its pair
-            # moved by less than REUSE)
+            # moved by less than REUSE; above CUTOFF, up to FCL_ERROR too)
             assert np.all(np.abs(a[below] - b[below]) <= 2 * REUSE)
-            assert np.all(a[~below] <= b[~below] + 2 * REUSE) and np.all(a[~below] >= CUTOFF - 2 * REUSE)
-        assert fast.penetration == pytest.approx(exact.penetration, abs=2 * REUSE)
-    assert near > 500   # the fingers near the table and the meat: exact values compared
-    (g_fast, b_fast), (g_exact, b_exact) = (m.minima() for m in monitors)
-    assert np.allclose(g_fast, g_exact, atol=2 * REUSE) and np.allclose(b_fast, b_exact, atol=2 * REUSE)
-    assert monitors[0].max_penetration == pytest.approx(monitors[1].max_penetration, abs=2 * REUSE)
+            assert np.all(a[~below] <= b[~below] + 2 * REUSE + FCL_ERROR) and np.all(a[~below] >= CUTOFF - 2 * REUSE)
+        assert f.penetration == pytest.approx(e.penetration, abs=2 * REUSE)
+    (g_fast, b_fast), (g_exact, b_exact) = fast[1], exact[1]
+    assert np.allclose(g_fast, g_exact, atol=2 * REUSE, rtol=0) and np.allclose(b_fast, b_exact, atol=2 * REUSE, rtol=0)
+    assert fast[2] == pytest.approx(exact[2], abs=2 * REUSE)
+    return near
 
+
+def test_the_fast_monitor_gives_the_figures_of_the_exact_one_over_a_whole_run(meat_run):
+    scene, calls, exact = meat_run
+    near = _agree(_replay(scene, calls, exact=False), exact)
+    assert near > 500   # the fingers near the table and the meat: exact values compared
+
+
+def test_the_comparison_with_the_exact_monitor_can_fail(meat_run, monkeypatch):
+    """A monitor that keeps a pair's distance while the pair moves by up to 5 cm (REUSE) is caught."""
+    import labkit.sim.clearance as clearance
+
+    scene, calls, exact = meat_run
+    monkeypatch.setattr(clearance, "REUSE", 0.05)
+    with pytest.raises(AssertionError):
+        _agree(_replay(scene, calls, exact=False), exact)
+
+
+def test_objects_are_located_as_the_scene_locates_them():
+    """The executor's locator (all objects at once) against Scene.locate, point by point: random
+    points over the table and every region box's corners, just inside and just outside."""
+    from labkit.sim.executor import Locator
+
+    scene = load_scene()
+    rng = np.random.default_rng(7)
+    (tx, ty, _), (hx, hy, _) = scene.table.centre, scene.table.half_size
+    points = [rng.uniform((tx - hx, ty - hy, scene.table.top - 0.03), (tx + hx, ty + hy, scene.table.top + 0.3),
+                          size=(4000, 3))]
+    for loc in scene.locations:
+        lo, hi = np.array(loc.box()[0]) - (0, 0, 0.01), np.array(loc.box()[1])
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        points += [corners, np.nextafter(corners, (lo + hi) / 2), np.nextafter(corners, 2 * corners - (lo + hi) / 2)]
+    points = np.vstack(points)
+    found = Locator(scene)(points)
+    assert found == [scene.locate(pt) for pt in points]
+    assert {None} < set(found) and len(set(found)) == len(scene.locations) + 1
 
 @pytest.mark.parametrize("k, task, runs", [(0, "task1", 1), (1, "task2", 2)])
 def test_the_paper_tasks_keep_their_figures_bit_for_bit_repeatable(k, task, runs):
