@@ -271,6 +271,7 @@ class Controller:
             raise ControlError(f"unknown QP backend {backend!r}; choose one of {', '.join(BACKENDS)}")
         self.points = tuple(points)
         check_points(self.points, arm.n, "Controller(points=...)")
+        self._q_shape = (arm.n,)
         self._kin = PointKinematics(arm, self.points)
         self._box = JointBox(arm, self.eta_joint)
         self._solvers = {}
@@ -320,7 +321,7 @@ class Controller:
     def _assemble(self, q, goal: Goal, kinematics=None):
         q = np.asarray(q, dtype=float)
         ql = q.tolist()
-        if q.shape != (self.arm.n,) or not isfinite(sum(ql)):
+        if q.shape != self._q_shape or not isfinite(sum(ql)):
             raise ControlError(f"q must be {self.arm.n} finite joint angles, got {q!r}")
         rows = self._rows if goal is self._goal else self._rows_of(goal)
         Ph, J = self._kin.stacked(ql) if kinematics is None else kinematics

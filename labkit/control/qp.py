@@ -73,10 +73,11 @@ class InfeasibleQP(ControlError, ValueError):
     """Eq. (2) has no solution (infeasible rows) or the solver could not find one."""
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False, slots=True)
 class QP:
     """Data of eq. (2): task ``A`` (k, n), ``b`` (k,), damping ``lam``, rows ``W`` (m, n),
-    ``w`` (m,), bounds ``lower``/``upper`` (n,)."""
+    ``w`` (m,), bounds ``lower``/``upper`` (n,). (Not frozen: one is built every control step,
+    and a frozen dataclass costs more to build than the rest of the step's bookkeeping.)"""
 
     A: np.ndarray
     b: np.ndarray

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from labkit.control.distances import point_line_distance, point_plane_distance
+from labkit.errors import ControlError
 
 
 def keep_out(D, J_D, D_safe, eta):
@@ -153,27 +154,41 @@ def joint_box(arm, q, eta):
     ``qd_max`` so the box is never empty. Both bounds are ``eta (limit - q)`` clipped to
     ``[-qd_max, qd_max]`` (continuous joints: infinite limits, so the velocity limits).
     """
-    return JointBox(arm, eta)(np.asarray(q, dtype=float).tolist())
+    lower, upper = JointBox(arm, eta)(np.asarray(q, dtype=float).tolist())
+    return lower.copy(), upper.copy()
 
 
 class JointBox:
-    """:func:`joint_box` of one arm and gain with its constants computed once (the control loop's form):
-    continuous joints keep ``[-qd_max, qd_max]``, the others are clipped in scalar arithmetic."""
+    """:func:`joint_box` of one arm and gain with its constants computed once (the control loop's form).
+
+    Continuous joints keep ``[-qd_max, qd_max]``. A limited joint farther than ``qd_max / eta``
+    from both its limits keeps it too (neither damper binds before the velocity limit); the
+    others are clipped in scalar arithmetic. When every joint keeps its velocity limits the
+    same two read-only arrays are returned, with no copy.
+    """
 
     def __init__(self, arm, eta: float):
-        self._eta, self._lo, self._hi = float(eta), -arm.qd_max, arm.qd_max.copy()
+        self._eta = float(eta)
+        self._lo, self._hi = -arm.qd_max, arm.qd_max.copy()
+        self._lo.flags.writeable = self._hi.flags.writeable = False
         finite = np.isfinite(arm.q_min) | np.isfinite(arm.q_max)
-        self._limited = [(int(j), float(arm.q_min[j]), float(arm.q_max[j]), float(arm.qd_max[j]))
+        self._limited = [(int(j), float(arm.q_min[j]), float(arm.q_max[j]), float(arm.qd_max[j]),
+                          float(arm.q_min[j] + arm.qd_max[j] / eta), float(arm.q_max[j] - arm.qd_max[j] / eta))
                          for j in np.flatnonzero(finite)]
 
     def __call__(self, q) -> tuple:
         """``(lower, upper)`` at ``q`` (an array or a list)."""
-        lower, upper, eta = self._lo.copy(), self._hi.copy(), self._eta
-        for j, q_min, q_max, v in self._limited:
+        lower = upper = None
+        eta = self._eta
+        for j, q_min, q_max, v, free_lo, free_hi in self._limited:
             x = q[j]
+            if free_lo <= x <= free_hi:  # both dampers at or beyond +-v: the velocity limit binds
+                continue
+            if lower is None:
+                lower, upper = self._lo.copy(), self._hi.copy()
             lower[j] = min(max(eta * (q_min - x), -v), v)
             upper[j] = min(max(eta * (q_max - x), -v), v)
-        return lower, upper
+        return (self._lo, self._hi) if lower is None else (lower, upper)
 
 
 class RowPass:
@@ -192,8 +207,9 @@ class RowPass:
     (k + 2, 3, n) their Jacobians. It returns ``(W, w, A, b, gap, on)``: the VFI rows
     ``W q_dot <= w`` in the order end-effector faces (4), keep-out planes, cylinder sides,
     cylinder tops, then per control point its keep-out planes, sides and tops; the
-    ``extra`` rows ``A``, ``b`` (below); per VFI row its ``gap``, the distance less its safe
-    value (``D - R^2`` for sides; :meth:`clearance` turns it into the clearance of
+    ``extra`` rows ``A``, ``b`` (below); per VFI row its ``gap``, ``eta`` times the distance
+    less its safe value (``eta (D - R^2)`` for sides: the right-hand side before the eq. 6
+    switches; :meth:`clearance` turns it into the clearance of
     :class:`~labkit.control.controller.StepResult`) and ``on`` (the eq. 6 switches).
 
     ``extra`` rows are affine in one stacked row ``s`` (0 the end effector, 1..k the points,
@@ -206,7 +222,8 @@ class RowPass:
     cylinder sides, ``c`` for extra rows). Every plane distance less its safe value, and,
     with ``Q_c = I - l_c l_c^T``, every radial vector ``Q_c (p - c_c)`` of every point to
     every axis (and twice it, negated, for ``V``), is affine in the stacked ``Ph``: all of
-    them are one product ``Ph @ B``. The squared radial vectors summed in threes give D.
+    them are one product ``Ph @ B`` (the gaps scaled by ``eta`` in ``B``: the right-hand
+    sides). The squared radial vectors summed in threes give D.
 
     >>> from labkit.control.geometry import Plane, Region
     >>> rows = RowPass(Region([0, 0, 0], [1, 1, 1]), [Plane.horizontal(0.0, "table")], [], [0.05], 0.02, 2.0)
@@ -220,6 +237,8 @@ class RowPass:
 
     def __init__(self, region, keep_out, cylinders, radii, d_safe: float, eta: float, max_approach: float = np.inf,
                  extra=()):
+        if not eta > 0:
+            raise ControlError(f"RowPass needs eta > 0, got {eta!r}")
         keep_out, cylinders, extra = tuple(keep_out), tuple(cylinders), tuple(extra)
         r = [0.0] + [float(x) for x in np.asarray(radii, dtype=float).reshape(-1)]  # point 0: the end effector
         K1, nc, eta = len(r), len(cylinders), float(eta)
@@ -236,27 +255,27 @@ class RowPass:
         pairs = [(k, c) for k in range(K1) for c in range(nc)]  # the order of the radial vectors and of D
         X = 3 * len(pairs)
         # B: columns [gap (total) | radial (X) | -2 radial (X)], rows the stacked Ph (S blocks of 4).
-        # A gap is the row's value less its safe value: d - safe for planes and tops, -(R + r)^2 for
-        # sides (D is added per call), (c . x - offset) gain / eta for extra rows.
+        # A gap is eta times the row's value less its safe value: eta (d - safe) for planes and tops,
+        # -eta (R + r)^2 for sides (eta D is added per call), (c . x - offset) gain for extra rows.
         B = np.zeros((S, 4, total + 2 * X))
         V = np.zeros((total, S, 3))
         thr, floor, swap = np.full(total, np.inf), np.full(total, -np.inf), np.arange(total)
         for i, (k, kind, prim) in enumerate(rows):
             if kind in ("face", "plane"):
                 safe = d_safe + (r[k] if kind == "plane" else 0.0)
-                V[i, k], B[k, :, i] = -prim.normal, [*prim.normal, -prim.offset - safe]
+                V[i, k], B[k, :, i] = -prim.normal, np.multiply([*prim.normal, -prim.offset - safe], eta)
                 if kind == "face":
                     floor[i] = -max_approach
             elif kind == "top":  # eq. (5), on while within the radius: D < (R + r)^2, i.e. the side's gap < 0
                 top = cylinders[prim].top
-                V[i, k], B[k, :, i] = -top.normal, [*top.normal, -top.offset - r[k]]
+                V[i, k], B[k, :, i] = -top.normal, np.multiply([*top.normal, -top.offset - r[k]], eta)
                 thr[i], swap[i] = 0.0, index[(k, "side", prim)]
             else:  # eq. (4), on while below the top: d_top < r, i.e. the top's gap < 0
-                B[k, 3, i] = -(R[prim] + r[k]) ** 2
+                B[k, 3, i] = -eta * (R[prim] + r[k]) ** 2
                 thr[i], swap[i] = 0.0, index[(k, "top", prim)]
         for j, (s, c, offset, gain) in enumerate(extra):
             V[m + j, s] = c
-            B[s, :3, m + j], B[0, 3, m + j] = np.multiply(c, gain / eta), -offset * gain / eta
+            B[s, :3, m + j], B[0, 3, m + j] = np.multiply(c, gain), -offset * gain
         Q = np.eye(3)[None] - directions[:, :, None] * directions[:, None, :]  # (nc, 3, 3), symmetric
         for n_pair, (k, c) in enumerate(pairs):
             col = total + 3 * n_pair
@@ -267,9 +286,10 @@ class RowPass:
         self._m, self._total, self._X = m, total, X
         self.n_rows = m
         self._side_rows = np.array([index[(k, "side", c)] for k, c in pairs], dtype=np.intp)
-        self._sum = np.zeros((X, total))  # sums the squared radial vectors in threes into the side rows
+        self._sum = np.zeros((X, total))  # sums the squared radial vectors in threes, times eta, into the sides
         for n_pair, row in enumerate(self._side_rows):
-            self._sum[3 * n_pair:3 * n_pair + 3, row] = 1.0
+            self._sum[3 * n_pair:3 * n_pair + 3, row] = eta
+        self._J_rows = 3 * S
         self._side_R = np.array([R[c] + r[k] for k, c in pairs])
         self._side_V = np.array([index[(k, "side", c)] * 3 * S + 3 * k + e for k, c in pairs for e in range(3)],
                                 dtype=np.intp)
@@ -283,18 +303,17 @@ class RowPass:
             V.put(self._side_V, big[total + X:])
             radial = big[total:total + X]
             gap += (radial * radial) @ self._sum
-        rows = V @ J.reshape(-1, J.shape[2])
+        rows = V @ J.reshape(self._J_rows, -1)
         on = gap.take(self._swap) < self._thr
-        rhs = gap * self._eta
-        rhs *= on
+        rhs = gap * on
         np.maximum(rhs, self._floor, out=rhs)
         rows *= on[:, None]
         return rows[:m], rhs[:m], rows[m:], rhs[m:], gap[:m], on[:m]
 
     def clearance(self, gap) -> np.ndarray:
         """The clearances (m) of the VFI rows from the ``gap`` that :meth:`__call__` returns: the
-        same ``d - safe`` for planes and tops, ``sqrt(D) - R`` for sides (the gap holds ``D - R^2``)."""
-        out = np.array(gap, dtype=float)
+        same ``d - safe`` for planes and tops, ``sqrt(D) - R`` for sides (the gap holds ``eta (D - R^2)``)."""
+        out = np.array(gap, dtype=float) / self._eta
         sides = self._side_rows
         out.put(sides, np.sqrt(out.take(sides) + self._side_R**2) - self._side_R)
         return out

@@ -82,6 +82,31 @@ def test_joint_box_is_the_intersection_of_the_joint_rows():
     assert joint_limit_rows(arm, q, 1.0)[0].shape == (4, 6)  # only J2, J3 have limits
 
 
+def test_joint_box_shortcut_equals_the_clipped_dampers_near_and_far_from_the_limits():
+    """JointBox skips the clip where neither damper binds; on a sweep through every limit, its
+    free-range edges and beyond, it equals ``clip(eta (limit - q), -qd_max, qd_max)`` computed here."""
+    from labkit.control.vfi import JointBox
+
+    arm, eta = jaco(), 1.5
+    box, limited = JointBox(arm, eta), np.isfinite(arm.q_min)
+    mid = np.zeros(arm.n)
+    mid[limited] = (arm.q_min[limited] + arm.q_max[limited]) / 2
+    for j in np.flatnonzero(limited):
+        edges = [arm.q_min[j], arm.q_max[j], arm.q_min[j] + arm.qd_max[j] / eta, arm.q_max[j] - arm.qd_max[j] / eta]
+        for x in np.concatenate([np.linspace(arm.q_min[j] - 0.3, arm.q_max[j] + 0.3, 401), edges,
+                                 np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf)]):
+            q = mid.copy()
+            q[j] = x
+            lower, upper = box(q.tolist())
+            np.testing.assert_allclose(lower, np.clip(eta * (arm.q_min - q), -arm.qd_max, arm.qd_max), rtol=0, atol=1e-15)
+            np.testing.assert_allclose(upper, np.clip(eta * (arm.q_max - q), -arm.qd_max, arm.qd_max), rtol=0, atol=1e-15)
+    lower, upper = box(mid.tolist())
+    with pytest.raises(ValueError):  # the shared arrays of the free range cannot be changed by a caller
+        lower[0] = 1.0
+    lower, _ = joint_box(arm, np.zeros(arm.n) + 3.0, 1.5)
+    lower[0] = 1.0  # the function's answer is the caller's own
+
+
 def test_damper_stops_at_the_limit():
     arm = jaco()
     q = arm.q_max.copy()
