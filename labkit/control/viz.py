@@ -242,7 +242,7 @@ def fig_semi_infinite_cylinder():
         ax.plot([x0, x0], [y0, y0], [0, cyl.top.offset + 0.08], color="tab:pink", lw=2)
         g = np.linspace(-1.6, 1.6, 2) * cyl.radius
         X, Y = np.meshgrid(x0 + g, y0 + g)
-        ax.plot_surface(X, Y, np.full_like(X, cyl.top.offset), color="white", alpha=0.8, edgecolor="0.6")
+        ax.plot_surface(X, Y, np.full_like(X, cyl.top.offset), color="0.6", alpha=0.4, edgecolor="0.35", shade=False)
         ax.bar3d(x0 - 0.03, y0 - 0.03, 0, 0.06, 0.06, cyl.top.offset - 0.03, color="tab:green", alpha=0.9)
     c, e = goal.region.centre, goal.region.size
     ax.bar3d(c[0] - 0.03, c[1] - 0.03, 0, 0.06, 0.06, 0.05, color="tab:red")
@@ -256,7 +256,7 @@ def fig_semi_infinite_cylinder():
     from matplotlib.patches import Patch
 
     ax.legend(handles=[Patch(color="tab:purple", alpha=0.35, label="forbidden zone: within the radius, below the cut"),
-                       Patch(fc="white", ec="0.6", label="cutting plane (the object's top + margin)"),
+                       Patch(fc="0.6", ec="0.35", alpha=0.4, label="cutting plane (the object's top + margin)"),
                        Line2D([], [], color="tab:pink", lw=2, label="cylinder axis (a vertical line)"),
                        Patch(color="tab:green", label="objects not manipulated"),
                        Patch(color="tab:red", label="the manipulated object"),

@@ -27,13 +27,15 @@ SEARCHES = {
 
 
 def timed(fn, reps: int) -> dict:
-    """Run ``fn()`` ``reps`` times; seconds as median, mean, s.d., and the last result."""
+    """Run ``fn()`` ``reps`` times; seconds as median, quartiles ``q1``/``q3``, mean, s.d., and the
+    last result."""
     samples, result = [], None
     for _ in range(reps):
         t0 = time.perf_counter()
         result = fn()
         samples.append(time.perf_counter() - t0)
-    return {"median": statistics.median(samples), "mean": statistics.fmean(samples),
+    q1, _, q3 = statistics.quantiles(samples, n=4, method="inclusive") if reps > 1 else samples * 3
+    return {"median": statistics.median(samples), "q1": q1, "q3": q3, "mean": statistics.fmean(samples),
             "sd": statistics.stdev(samples) if reps > 1 else 0.0, "reps": reps, "result": result}
 
 
@@ -42,7 +44,7 @@ def table1(reps: int = 50, reps_explicit: int | None = None, cost: str = "unit",
 
     Returns one dict per task: ``task``, ``states``, ``edges`` (of A_φ over the scene's
     physical alphabet), ``paper`` (the paper's row) and ``searches`` (name → ``median``,
-    ``mean``, ``sd`` seconds, ``reps``, ``cost``, ``product_nodes``, ``expanded``,
+    ``q1``, ``q3``, ``mean``, ``sd`` seconds, ``reps``, ``cost``, ``product_nodes``, ``expanded``,
     ``abstraction_nodes``). For ``explicit``, ``product_nodes`` is |V_P|, the whole
     reachable product graph. ``progress``: a bar over the searches (None: on a terminal
     or in Jupyter).

@@ -198,7 +198,8 @@ def task2_plan_figure():
 
 
 def table1_figure(rows=None):
-    """Table 1 reproduced: planning time and product nodes, paper vs explicit vs on the fly."""
+    """Table 1 reproduced: planning time (the paper: mean ± s.d.; ours: median and quartiles, which
+    one slow run on a shared machine does not drag) and product nodes, paper vs explicit vs on the fly."""
     rows = rows or (table1(reps=3, reps_explicit=1) if fast_mode() else table1(reps=10, reps_explicit=3))
     names = ["paper (C++)", "explicit", "dijkstra", "astar_distance", "astar_dfa"]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -208,24 +209,24 @@ def table1_figure(rows=None):
         for r in rows:
             if name == "paper (C++)":
                 times.append(r["paper"]["mean_s"])
-                errs.append(r["paper"]["sd_s"])
+                errs.append((r["paper"]["sd_s"], r["paper"]["sd_s"]))
                 nodes.append(r["paper"]["product_nodes"])
             else:
                 s = r["searches"][name]
-                times.append(s["mean"])
-                errs.append(s["sd"])
+                times.append(s["median"])
+                errs.append((s["median"] - s["q1"], s["q3"] - s["median"]))
                 nodes.append(s["product_nodes"])
         xs = [j + (i - 2) * width for j in range(len(rows))]
-        ax1.bar(xs, times, width, yerr=errs, label=name)
+        ax1.bar(xs, times, width, yerr=list(zip(*errs)), label=name)
         ax2.bar(xs, nodes, width, label=name)
-        for x, t, e in zip(xs, times, errs):
+        for x, t, (_, e) in zip(xs, times, errs):
             ax1.text(x, (t + e) * 1.12, f"{t:.3g} s" if t >= 0.1 else f"{t * 1e3:.2g} ms",
                      ha="center", va="bottom", fontsize=6)
     for ax in (ax1, ax2):
         ax.set_xticks(range(len(rows)))
         ax.set_xticklabels([f"{r['task']}\n|A|={r['states']}, |E|={r['edges']}" for r in rows])
         ax.set_yscale("log")
-    ax1.set_ylabel("planning time (s), mean ± s.d.")
+    ax1.set_ylabel("planning time (s)\npaper: mean ± s.d.; ours: median, quartiles", fontsize=9)
     ax2.set_ylabel("product nodes\n(paper: explored; explicit: |V_P|; on the fly: generated)", fontsize=9)
     ax1.set_ylim(top=ax1.get_ylim()[1] * 20)  # headroom for the legend above the bars
     ax1.legend(fontsize=7, ncol=3, loc="upper center")

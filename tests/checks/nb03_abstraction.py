@@ -140,7 +140,7 @@ def labeling_exercise(rng):
 
 # --------------------------------------------------------------------------- a task of your own
 BREAKFAST_TASK = ("clear the sink (spoon to the tray first), rinse the mug, then serve it; the bottle stays "
-                  "in the fridge until then",
+                  "in the fridge until the mug first reaches the person",
                   "(!mug@sink U spoon@tray) & F(mug@sink & F mug@pers) & (bottle@cold U mug@pers)")
 
 

@@ -214,13 +214,14 @@ def heuristic_instance(scene, formula):
     true = {(tuple(v), z): c for (v, z), c in nx.multi_source_dijkstra_path_length(
         graph.reverse(copy=False), [p for p in graph if product.is_accepting(p)]).items()}
     baseline = best_first(product.initial(), product.successors, product.is_accepting,
-                          heuristic=product.heuristic("distance")).expanded
+                          heuristic=product.heuristic("distance"))
     return (nodes, dfa, scene.object_names, scene.label_map), (nodes, true, product, baseline)
 
 
 def admissible_and_better(got, expected):
     """Never above the true remaining cost at any node, and A* with it expands fewer nodes than
-    with the DFA distance (any admissible design that is better passes)."""
+    with the DFA distance (any admissible design that is better passes) -- no more, where A* with
+    the DFA distance already expands only the cost + 1 nodes of one shortest plan."""
     nodes, true, product, baseline = expected
     if not isinstance(got, (list, tuple)) or len(got) != len(nodes):
         return f"returned {describe(got)}, not a list of {len(nodes)} numbers"
@@ -235,11 +236,13 @@ def admissible_and_better(got, expected):
         return f"returned bounds above the true remaining cost at {over} of {len(true)} nodes (not admissible)"
     h = (lambda p: table[(tuple(p[0]), p[1])])  # noqa: E731
     expanded = best_first(product.initial(), product.successors, product.is_accepting, heuristic=h).expanded
-    if expanded >= baseline:
-        return f"is admissible, but A* expands {expanded} nodes with it, with the DFA distance {baseline}"
+    floor = baseline.cost + 1 >= baseline.expanded   # the DFA distance leaves nothing to save
+    if expanded > baseline.expanded or (expanded == baseline.expanded and not floor):
+        return f"is admissible, but A* expands {expanded} nodes with it, with the DFA distance {baseline.expanded}"
     return None
 
 
+#: none starts accepting, and on each the DFA distance leaves nodes to save (it expands more than cost + 1)
 HEURISTIC_TASKS = ("E(o1@c & X E o0@b)", "E(o0@b & o1@c)", "E(o0@c & X X o1@a)", "E(o1@a & X E(o0@c & X E o1@a))")
 
 

@@ -126,6 +126,8 @@ WRONG = {
             ("(bottle@cold U mug@pers)", "(bottle@cold U mug@sink)")],
         "the bottle only has to be in the fridge at the start": [
             ("(bottle@cold U mug@pers)", "bottle@cold")],
+        "the bottle kept until the serving after the rinse (not the mug's first visit)": [
+            ("(bottle@cold U mug@pers)", "(bottle@cold U (mug@sink & (bottle@cold U mug@pers)))")],
         "the mug kept out of the sink until the spoon is out of it (not on the tray)": [
             ("(!mug@sink U spoon@tray)", "(!mug@sink U !spoon@sink) & F spoon@tray")],
     },
