@@ -395,7 +395,7 @@ def _index(stages, shown: dict, student: bool) -> str:
         modules = "<br>".join(f"<code>{e(package)}</code>: {', '.join(e(n) for n in names)}" if names
                               else f"<code>{e(package)}</code>" for package, names in _by_package(s.modules)) or "—"
         exercises = "<br>".join(
-            f"<code>{e(x.id)}</code> {' '.join(f'<code>{e(n)}</code>' for n in x.names)} ({x.points:g} pts)"
+            f"<code>{e(x.id)}</code> {' '.join(f'<code>{e(n)}</code>' for n in x.names)} ({x.points:g} pt{'' if x.points == 1 else 's'})"
             for x in s.exercises) or "—"
         rows.append(
             f'<tr><td><a href="{e(s.page)}">{e(s.stem)}</a></td><td>{e(s.title)}'

@@ -169,7 +169,7 @@ def _exercises(path: Path) -> str:
     from labkit.grading.release import exercise_of, read_notebook
 
     found = [exercise_of(c) for c in read_notebook(path)["cells"] if exercise_of(c)]
-    return ", ".join(f"`{m['exercise']}` ({m['points']:g} pts)" for m in found) or "—"
+    return ", ".join(f"`{m['exercise']}` ({m['points']:g} pt{'' if m['points'] == 1 else 's'})" for m in found) or "—"
 
 
 def readme(notebooks) -> str:
