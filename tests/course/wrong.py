@@ -278,6 +278,8 @@ WRONG = {
         "both, in any order": [('"E(salad@pers & X E(salad@pers & pen@pers))"', '"E salad@pers & E pen@pers"')],
         "the pen at the very next step": [('"E(salad@pers & X E(salad@pers & pen@pers))"',
                                           '"E(salad@pers & X(salad@pers & pen@pers))"')],
+        "the salad kept at the person all along": [('"E(salad@pers & X E(salad@pers & pen@pers))"',
+                                                    '"E(salad@pers & X(salad@pers U (salad@pers & pen@pers)))"')],
     },
     "08-replan": {
         "'before' left at the initial state": [
