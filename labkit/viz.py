@@ -41,13 +41,16 @@ def pipeline_figure():
     ax.set_xlim(0, 16)
     ax.set_ylim(-0.6, 9.2)
     ax.axis("off")
-    for (x0, y0, x1, y1), text, colour in [((0.05, 3.35, 15.95, 8.45), "high-level planner (He et al. 2015), §3.2",
-                                           "#3b6ea5"),
-                                          ((8.05, 0.45, 15.95, 2.75), "execution: the constrained controller of "
-                                                                      "Marinho et al. 2019, §2.2, §3.3", "#a5563b")]:
+    # each frame's title sits where no arrow runs: the planner's above its frame, the
+    # execution's to the left of its frame (the plan's arrow enters that frame from above)
+    for (x0, y0, x1, y1), text, colour, (tx, ty, ha, va) in [
+            ((0.05, 3.35, 15.95, 8.45), "high-level planner (He et al. 2015), §3.2", "#3b6ea5",
+             (0.2, 8.57, "left", "bottom")),
+            ((8.05, 0.45, 15.95, 2.75), "execution:\nthe constrained controller of\nMarinho et al. 2019, §2.2, §3.3",
+             "#a5563b", (7.8, 1.6, "right", "center"))]:
         ax.add_patch(FancyBboxPatch((x0, y0), x1 - x0, y1 - y0, boxstyle="round,pad=0.05", fill=False,
                                     ls="--", lw=1.2, ec=colour))
-        ax.text(x0 + 0.15, y1 + 0.12, text, color=colour, fontsize=9, va="bottom")
+        ax.text(tx, ty, text, color=colour, fontsize=9, ha=ha, va=va, multialignment=ha)
     for name, (x, y, title, detail, where) in BOXES.items():
         ax.add_patch(FancyBboxPatch((x, y), W, H, boxstyle="round,pad=0.06", fc="#f4f6f8", ec="0.35", lw=1.0))
         ax.text(x + W / 2, y + H - 0.35, title, ha="center", va="center", fontsize=9.5, weight="bold")

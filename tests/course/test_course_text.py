@@ -5,6 +5,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from labkit import figures
@@ -54,6 +55,27 @@ def test_figure_1_is_drawn_registered_and_shown_in_notebook_00():
         assert box in texts, box
     code = [src for name, _, kind, src in cells() if name.startswith("00") and kind == "code"]
     assert any('show("pipeline")' in src for src in code)
+
+
+def test_no_text_of_figure_1_is_drawn_across_an_arrow():
+    drawn = figures.get("pipeline")()
+    drawn.canvas.draw()
+    ax = drawn.axes[0]
+    arrows = [t.arrow_patch for t in ax.texts if getattr(t, "arrow_patch", None) is not None]
+    assert len(arrows) == 8  # seven hand-overs and the feedback loop
+    samples = np.linspace(0, 1, 50)
+    points = [np.vstack([curve(samples) for curve, _ in a.get_path().iter_bezier()]) for a in arrows]  # display px
+    boxes = [(t.get_text(), t.get_window_extent()) for t in ax.texts if t.get_text()]
+    crossed = [(text, i) for text, box in boxes for i, p in enumerate(points)
+               if ((p >= box.min) & (p <= box.max)).all(axis=1).any()]
+    assert crossed == []
+
+
+def test_the_tour_lists_every_notebook_of_the_course():
+    table = next(src for name, _, kind, src in cells()
+                 if name.startswith("00") and kind == "markdown" and src.startswith("## The course"))
+    listed = set(re.findall(r"^\| (\d\d) \|", table, flags=re.M))
+    assert listed == {path.name[:2] for path in NOTEBOOKS} - {"00"}
 
 
 @pytest.mark.parametrize("number", [2, 3, 4, 5, 6])
