@@ -44,7 +44,7 @@ def cosafe_formula(rng, aps, size, p_true=0.03):
 def progression(rng):
     f, cmp = "progress_one", same_formula(max_len=3, nonempty=True, max_words=5000)
     named = [(parse("X a"), frozenset()), (parse("a U b"), frozenset({"b"})), (parse("a U b"), frozenset({"a"})),
-             (parse("a U b"), frozenset()),
+             (parse("a U b"), frozenset()), (parse("true"), frozenset({"a"})), (parse("F(a | false)"), frozenset()),
              (parse("E(pmh & psp & X E pmp)"), frozenset({"pmh", "psp"})), (parse("!a & F b"), frozenset({"a"})),
              (parse("F(a & X F b)"), frozenset({"a"})), (parse("F a & X b"), frozenset())]
     yield each("the notebook's formulas and letters", f, named, compare=cmp)

@@ -55,6 +55,8 @@ WRONG = {
             ("return formula.arg\n", "return progress_one(formula.arg, letter)\n")],
         "U ignores its left side": [
             ("conj(progress_one(formula.left, letter), formula))", "formula)")],
+        "constants not handled (no row for true and false)": [
+            ("    if isinstance(formula, Const):\n        return formula\n", "")],
         "a false proposition keeps waiting": [
             ("return TRUE if formula.name in letter else FALSE", "return TRUE if formula.name in letter else formula")],
     },
