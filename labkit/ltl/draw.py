@@ -11,15 +11,17 @@ import math
 import time
 
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.patches import Circle, FancyArrowPatch
 
 from labkit import fast_mode
 from labkit.paper import FIG3, FIG3_EXCLUSIVE, PHI1, PHI2, PHI2_OBJECTS
 from labkit.ltl.automata import to_dfa
+from labkit.ltl.samples import all_letters
 from labkit.ltl.syntax import And, Const, Not, Prop, parse
 from labkit.registry import Figure
 
-__all__ = ["draw_dfa", "short_names", "coverage_curve", "FIGURES"]
+__all__ = ["draw_dfa", "numbered_like", "short_names", "coverage_curve", "FIGURES"]
 
 _RADIUS = 0.32
 
@@ -59,9 +61,10 @@ def _text(f, names, need=0) -> str:
     return f"({s})" if level < need else s
 
 
-def _layout(dfa) -> dict:
+def _layout(dfa, number) -> dict:
     """Columns by longest path from the initial state (self-loops ignored) when the
-    automaton has no other cycles, as co-safe DFAs usually do; else by BFS depth."""
+    automaton has no other cycles, as co-safe DFAs usually do; else by BFS depth; in a
+    column, states top to bottom by the ``number`` they are drawn with."""
     order = [dfa.initial]
     depth = {dfa.initial: 0}
     for s in order:
@@ -86,7 +89,7 @@ def _layout(dfa) -> dict:
             depth[s] = max(depth.values()) + 1
             order.append(s)
     columns: dict = {}
-    for s in sorted(order, key=lambda s: (depth[s], order.index(s))):
+    for s in sorted(order, key=lambda s: (depth[s], number[s])):
         columns.setdefault(depth[s], []).append(s)
     pos = {}
     for col, states in columns.items():
@@ -118,19 +121,64 @@ def _clear_rad(p1, p2, rad, obstacles):
     return max(options, key=slack)
 
 
-def _free_spot(candidates, size, placed):
-    """The first candidate centre whose box does not overlap a box already placed."""
+def _free_spot(candidates, size, placed, lines=None):
+    """The first candidate centre whose box overlaps no box already placed and no point of
+    ``lines`` (an (n, 2) array sampling the other edges); failing that, the free box that
+    the fewest of those points fall in."""
     w, h = size
+    best, fewest = candidates[0], None
     for x, y in candidates:
-        if all(abs(x - px) > (w + pw) / 2 or abs(y - py) > (h + ph) / 2 for px, py, pw, ph in placed):
+        if any(abs(x - px) <= (w + pw) / 2 and abs(y - py) <= (h + ph) / 2 for px, py, pw, ph in placed):
+            continue
+        hits = 0 if lines is None else int(((abs(lines[:, 0] - x) <= w / 2 + 0.06)
+                                            & (abs(lines[:, 1] - y) <= h / 2 + 0.06)).sum())
+        if fewest is None or hits < fewest:
+            best, fewest = (x, y), hits
+        if hits == 0:
             break
-    else:
-        x, y = candidates[0]
+    x, y = best
     placed.append((x, y, w, h))
     return x, y
 
 
-def draw_dfa(dfa, ax=None, names=None, title=None, fontsize=7.5):
+def _samples(p1, p2, rad):
+    """Points along an edge's arc, about 0.03 apart (data units)."""
+    n = max(12, int(math.dist(p1, p2) / 0.03))
+    return np.array([_bezier(p1, p2, rad, t / n) for t in range(n + 1)])
+
+
+def numbered_like(dfa, like) -> dict:
+    """State of ``dfa`` -> the state of ``like`` that the same words reach.
+
+    ``like`` is an automaton of the same language over a larger alphabet, e.g. the DFA of
+    the same formula over every letter when ``dfa`` reads only the physically possible
+    ones (§3.2): the minimal ``dfa``'s states then meet distinct states of ``like``, and
+    both drawings can give a state the same number.
+
+    >>> from labkit.paper import FIG3, FIG3_EXCLUSIVE
+    >>> numbered_like(to_dfa(FIG3, exclusive=FIG3_EXCLUSIVE), to_dfa(FIG3))   # p0 alone: 3, and 4 in the full DFA
+    {0: 0, 1: 1, 2: 2, 3: 4, 4: 3, 5: 5, 6: 6, 7: 7}
+
+    Raises
+    ------
+    ValueError
+        If two states of ``dfa`` meet one state of ``like`` (not the same language).
+    """
+    letters = [a for a in all_letters(dfa.ap) if all(len(a & g) <= 1 for g in dfa.exclusive)
+               and all(len(a & g) <= k for g, k in dfa.capacity)]
+    number, queue = {dfa.initial: like.initial}, [dfa.initial]
+    for s in queue:                      # breadth first over the words dfa can read
+        for a in letters:
+            t = dfa.step(s, a)
+            if t not in number:
+                number[t] = like.step(number[s], a)
+                queue.append(t)
+    if len(set(number.values())) < len(number):
+        raise ValueError(f"{like!r} does not tell the states of {dfa!r} apart: not the same language")
+    return dict(sorted(number.items()))
+
+
+def draw_dfa(dfa, ax=None, names=None, title=None, fontsize=7.5, like=None):
     """Draw a DFA; returns the matplotlib Figure.
 
     Parameters
@@ -140,9 +188,14 @@ def draw_dfa(dfa, ax=None, names=None, title=None, fontsize=7.5):
     names : dict, optional
         Display names of the propositions (default :func:`short_names`, with a legend).
     title : str, optional
+    like : DFA, optional
+        Number each state as this automaton numbers the state the same words reach
+        (:func:`numbered_like`), so that the drawing of an automaton over the physically
+        possible letters matches the drawing over every letter; default: ``dfa``'s numbers.
     """
     names = short_names(dfa.ap) if names is None else names
-    pos = _layout(dfa)
+    number = numbered_like(dfa, like) if like is not None else {s: s for s in range(dfa.n_states)}
+    pos = _layout(dfa, number)
     xs = [p[0] for p in pos.values()]
     ys = [p[1] for p in pos.values()]
     if ax is None:
@@ -156,7 +209,7 @@ def draw_dfa(dfa, ax=None, names=None, title=None, fontsize=7.5):
         ax.add_patch(Circle((x, y), _RADIUS, fill=True, fc="white", ec="black", lw=1.2, zorder=3))
         if s in dfa.accepting:
             ax.add_patch(Circle((x, y), _RADIUS * 0.8, fill=False, ec="black", lw=1.0, zorder=4))
-        ax.text(x, y, str(s), ha="center", va="center", fontsize=10, zorder=5)
+        ax.text(x, y, str(number[s]), ha="center", va="center", fontsize=10, zorder=5)
     x0, y0 = pos[dfa.initial]
     ax.add_patch(FancyArrowPatch((x0 - 1.1, y0), (x0 - _RADIUS, y0), arrowstyle="-|>",
                                  mutation_scale=12, lw=1.2, color="black"))
@@ -165,16 +218,15 @@ def draw_dfa(dfa, ax=None, names=None, title=None, fontsize=7.5):
     placed = [(x, y, 2 * _RADIUS, 2 * _RADIUS) for x, y in pos.values()]
     curve_y = list(ys)
     edges = sorted(dfa.edges.items(), key=lambda e: e[0][0] != e[0][1])   # self-loops first
-    for (s, d), guard in edges:
-        label = _text(guard, names)
-        size = (len(label) * char_w, line_h)
+    arcs, spots = {}, {}   # per edge: points along its arc; where its label may go, best first
+    for (s, d), _ in edges:
         (x1, y1), (x2, y2) = pos[s], pos[d]
         if s == d:
-            ax.add_patch(FancyArrowPatch((x1 - 0.2, y1 + _RADIUS * 0.8), (x1 + 0.2, y1 + _RADIUS * 0.8),
-                                         connectionstyle="arc3,rad=-1.9", arrowstyle="-|>",
+            a, b = (x1 - 0.2, y1 + _RADIUS * 0.8), (x1 + 0.2, y1 + _RADIUS * 0.8)
+            ax.add_patch(FancyArrowPatch(a, b, connectionstyle="arc3,rad=-1.9", arrowstyle="-|>",
                                          mutation_scale=10, lw=0.9, color="0.25"))
-            lx, ly = _free_spot([(x1, y1 + _RADIUS + 0.62), (x1, y1 + _RADIUS + 0.95)], size, placed)
-            ax.text(lx, ly, label, ha="center", va="center", fontsize=fontsize, bbox=box, zorder=6)
+            arcs[(s, d)] = _samples(a, b, 1.9)
+            spots[(s, d)] = [(x1, y1 + _RADIUS + 0.62), (x1, y1 + _RADIUS + 0.95)]
             continue
         span = abs(x2 - x1) / 3.4
         rad = 0.12 + 0.1 * max(0.0, span - 1)
@@ -190,8 +242,12 @@ def draw_dfa(dfa, ax=None, names=None, title=None, fontsize=7.5):
         ax.add_patch(FancyArrowPatch((x1, y1), (x2, y2), connectionstyle=f"arc3,rad={-rad}",
                                      arrowstyle="-|>", mutation_scale=11, lw=0.9, color="0.25",
                                      shrinkA=_RADIUS * 72 / 2.6, shrinkB=_RADIUS * 72 / 2.6))
-        spots = [_bezier(pos[s], pos[d], rad, t) for t in (0.5, 0.4, 0.6, 0.32, 0.68, 0.25, 0.75)]
-        lx, ly = _free_spot(spots, size, placed)
+        arcs[(s, d)] = _samples(pos[s], pos[d], rad)
+        spots[(s, d)] = [_bezier(pos[s], pos[d], rad, t / 20) for t in (10, 8, 12, 6, 14, 9, 11, 7, 13, 5, 15, 4, 16)]
+    for (s, d), guard in edges:   # each label on its own arc, clear of the other arcs where it can be
+        label = _text(guard, names)
+        lines = np.vstack([pts for e, pts in arcs.items() if e != (s, d)] or [np.empty((0, 2))])
+        lx, ly = _free_spot(spots[(s, d)], (len(label) * char_w, line_h), placed, lines)
         ax.text(lx, ly, label, ha="center", va="center", fontsize=fontsize, bbox=box, zorder=6)
     legend = [f"{v} = {k}" for k, v in names.items() if k != v]
     head = title or (str(dfa.formula) if dfa.formula is not None else "DFA")
@@ -246,7 +302,7 @@ def _figure(formula, exclusive=None, caption=""):
     def make():
         dfa = to_dfa(formula, exclusive=exclusive)
         extra = "  (exclusive alphabet)" if exclusive else ""
-        return draw_dfa(dfa, title=f"{dfa.formula}{extra}")
+        return draw_dfa(dfa, title=f"{dfa.formula}{extra}", like=to_dfa(formula) if exclusive else None)
     make.__doc__ = caption
     return make
 
@@ -256,9 +312,11 @@ FIGURES = {name: Figure(draw, "02_dfa_construction") for name, draw in {
     "dfa_phi1": _figure(PHI1, caption="DFA of the paper's phi1 (Task 1): 3 states, 5 edges."),
     "dfa_phi2": _figure(PHI2, caption="DFA of the paper's phi2 (Task 2, eq. 8): 8 states, 20 edges."),
     "dfa_phi2_exclusive": _figure(PHI2, PHI2_OBJECTS, caption="DFA of phi2 over the physically possible "
-                                                         "letters (meat in one place): 8 states, 19 edges."),
+                                                         "letters (meat in one place): 8 states, 19 edges, "
+                                                         "numbered as over every letter."),
     "dfa_fig3": _figure(FIG3, caption="DFA of Figure 3, E p0 & E p1 & E p2: 8 states, 27 edges."),
     "dfa_fig3_exclusive": _figure(FIG3, FIG3_EXCLUSIVE, caption="DFA of Figure 3 when one "
-                                  "object is in one place (p0, p1, p2 exclusive): 8 states, 20 edges."),
+                                  "object is in one place (p0, p1, p2 exclusive): 8 states, 20 edges, "
+                                  "numbered as over every letter."),
     "dfa_coverage_curve": _coverage_figure,
 }.items()}

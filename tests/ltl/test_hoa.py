@@ -70,3 +70,22 @@ def test_round_trip_keeps_the_capacity():
     back = from_hoa(text)
     assert (back.n_states, back.edges, back.exclusive, back.capacity) == (
         dfa.n_states, dfa.edges, dfa.exclusive, dfa.capacity)
+
+
+def test_buchi_acceptance_reads_the_dfa_right_because_acceptance_is_never_left():
+    """HOA says Büchi (Inf(0)): an infinite word whose run visits the accepting state
+    infinitely often. For the finite-word DFA of a co-safe formula that is the same thing as
+    a prefix accepted, because the accepting state loops on every letter and has no way out."""
+    import random
+
+    from labkit.ltl import random_formula
+
+    rng = random.Random(7)
+    closed = 0
+    for _ in range(200):
+        dfa = to_dfa(random_formula(rng, aps=("a", "b", "c"), size=6, cosafe=True))
+        for s in dfa.accepting:
+            assert dfa.successors[s] == (s,) and str(dfa.edges[(s, s)]) == "true"
+            closed += 1
+        assert "acc-name: Buchi" in to_hoa(dfa)
+    assert closed >= 150   # most random co-safe formulas are satisfiable
