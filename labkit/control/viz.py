@@ -128,7 +128,8 @@ def _row_groups(names) -> tuple:
 
 def plot_response(log: dict, eta: float, title: str = "", show_down: bool = True):
     """Task error, clearances of the switched-on rows, and active rows over time (3 panels); the
-    control points' rows are merged per primitive (``links:table``: the closest point)."""
+    control points' rows are merged per primitive (``links:table``: the closest point), drawn
+    dashed in the colour of the end effector's row of the same primitive."""
     t = log["t"]
     fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.5), sharex=True)
     ax = axes[0]
@@ -144,9 +145,13 @@ def plot_response(log: dict, eta: float, title: str = "", show_down: bool = True
     clearance = np.where(log["on"], log["clearance"], np.inf)
     clearance = np.stack([clearance[:, cols].min(axis=1) for cols in columns], axis=1)
     clearance[~np.isfinite(clearance)] = np.nan
-    for j, name in enumerate(names):
+    primitives = list(dict.fromkeys(name.removeprefix("links:") for name in names))
+    colours = plt.get_cmap("tab10" if len(primitives) <= 10 else "tab20").colors
+    for j, name in enumerate(names):   # one colour per primitive, its control points' row dashed
         if np.any(np.isfinite(clearance[:, j])):
-            ax.plot(t, clearance[:, j], label=name, lw=1.2)
+            links = name.startswith("links:")
+            ax.plot(t, clearance[:, j], label=name, lw=1.2, ls="--" if links else "-",
+                    color=colours[primitives.index(name.removeprefix("links:")) % len(colours)])
     ax.axhline(0, color="k", lw=0.8)
     ax.set(ylabel="clearance (m)\n(d - d_safe, sqrt(D) - R)", ylim=(-0.5, 1.0))
     ax.legend(fontsize=7, ncol=3, loc="upper right")
@@ -162,16 +167,18 @@ def plot_response(log: dict, eta: float, title: str = "", show_down: bool = True
     return fig
 
 
-def plot_approach(logs, eta: float, names=("table", "wall"), title: str = ""):
-    """Clearance to keep-out planes on a log scale, each with its VFI bound c0 exp(-eta t) (dotted)."""
+def plot_approach(logs, eta: float, names=("table", "wall"), title: str = "", runs=None):
+    """Clearance to keep-out planes on a log scale, each with its VFI bound c0 exp(-eta t) (dotted);
+    ``runs`` names each log in the legend (default ``run 1``, ``run 2``, ...)."""
+    runs = [f"run {i + 1}" for i in range(len(logs))] if runs is None else runs
     fig, ax = plt.subplots(figsize=(7, 4))
-    for i, log in enumerate(logs):
+    for run, log in zip(runs, logs):
         t = log["t"]
         for j, name in enumerate(log["names"]):
             c = log["clearance"][:, j]
             if name not in names or c[0] <= 0 or c.min() > 0.5 * c[0]:
                 continue  # violated from the start, or never approached: nothing to show
-            line, = ax.semilogy(t, np.maximum(c, 1e-6), lw=1.5, label=f"run {i + 1}: {name}")
+            line, = ax.semilogy(t, np.maximum(c, 1e-6), lw=1.5, label=f"{run}: {name}")
             ax.semilogy(t, c[0] * np.exp(-eta * t), ":", color=line.get_color(), lw=1.2)
     ax.set(xlabel="t (s)", ylabel="d - d_safe (m)", ylim=(1e-4, 1.0),
            title=title or rf"keep-out planes: approach no faster than $e^{{-\eta t}}$ (dotted), $\eta$ = {eta:g}")
@@ -318,12 +325,13 @@ def fig_jaco_response():
 def fig_exponential_approach():
     """Stage 6: VFI in action: the distance to each keep-out plane shrinks no faster than exp(-eta t)."""
     eta, ctl = 2.0, Controller(jaco(), eta=2.0)
-    logs = []
+    logs, runs = [], []
     # The task asks for heights at or below the table's margin: only the table row stops it.
     for k, height in enumerate((-0.05, 0.0, 0.015)):
         q0 = JACO_Q0 + np.radians([8.0 * k, -6.0 * k, 4.0 * k, 0, 0, 0])
         logs.append(simulate(ctl, q0, jaco_goal(height), 5.0, dt=0.01))
-    return plot_approach(logs, eta, names=("table",),
+        runs.append(f"start {k + 1}, goal z = {100 * height:+.1f} cm")
+    return plot_approach(logs, eta, names=("table",), runs=runs,
                          title=r"table row: $d - d_{safe}$ (solid) never below $c_0 e^{-\eta t}$ (dotted), $\eta$ = 2")
 
 

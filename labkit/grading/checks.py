@@ -263,6 +263,37 @@ def same_motions(got, expected, tol: float = 1e-7) -> str | None:
     return None
 
 
+def link_plane_motions(got, problem, samples: int = 41, tol: float = 1e-7) -> str | None:
+    """A comparer for designed rows that keep a whole link of the planar arm off a plane
+    (eq. 3 for every point of the link): ``problem = (q, link, normal, offset, d_safe, eta)``,
+    the link the segment from frame ``link - 1`` to frame ``link`` of ``planar().frames(q)``.
+    ``got = (W, w)`` must allow, within the velocity limits, exactly the joint velocities with
+    which none of ``samples`` points spread evenly along the link approaches the plane faster
+    than eq. (3) permits (:func:`same_motions`).
+
+    At notebook 06's start, link 2 runs from z = 0.47 m to 0.76 m: a row that forbids nothing
+    is right for the shelf at z = 0.34 m, and wrong for a plane at z = 0.6 m through the link.
+
+    >>> from labkit.control.viz import PLANAR_Q0
+    >>> nothing = ([[0.0, 0.0, 0.0]], [1.0])
+    >>> link_plane_motions(nothing, (PLANAR_Q0, 2, (0.0, 0.0, 1.0), 0.34, 0.02, 2.0)) is None
+    True
+    >>> link_plane_motions(nothing, (PLANAR_Q0, 2, (0.0, 0.0, 1.0), 0.6, 0.02, 2.0))
+    'allows a velocity that the constraint forbids'
+    """
+    import numpy as np
+
+    from labkit.robot import planar
+
+    q, link, normal, offset, d_safe, eta = problem
+    arm, n = planar(), np.asarray(normal, dtype=float)
+    frames = arm.frames(q)
+    a, b = frames[link - 1][:3, 3], frames[link][:3, 3]
+    points = a + np.linspace(0.0, 1.0, samples)[:, None] * (b - a)
+    W = np.array([-n @ arm.jacobian(q, point=p, link=link)[:3] for p in points])
+    return same_motions(got, (W, eta * (points @ n - offset - d_safe), -arm.qd_max, arm.qd_max), tol)
+
+
 def respects_vfi(got, expected, tol: float = 1e-7) -> str | None:
     """A comparer for designed VFI rows of one distance: ``expected = (J_d, d_tilde, eta,
     lower, upper)``. Safe: every velocity ``got = (W, w)`` allows within the bounds has

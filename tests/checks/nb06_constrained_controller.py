@@ -132,16 +132,15 @@ def link_ends_rows(q, link, normal, offset, d_safe, eta):
 
 
 def closed_loop_states(shelf, every: int = 40):
-    """States of the planar arm's runs to the notebook's goal: the paper's end-effector-only
-    controller (link 2 dips below the shelf) and labkit's with the shelf's rows for link 2."""
+    """States of the planar arm's runs to the notebook's goal with its control points: without
+    the shelf's rows (link 2 goes below the shelf from t = 4.5 s) and with them for link 2."""
     from labkit.control import Controller, viz
     from labkit.control.qp import QP
     from labkit.robot import planar
 
     arm, goal, states = planar(), viz.planar_goal(), []
     for with_rows in (False, True):
-        ctl = Controller(arm, eta=2.0, lam=0.01, d_safe=0.02, point_down=False, max_approach=0.3,
-                         points=arm.points if with_rows else ())
+        ctl = Controller(arm, eta=2.0, lam=0.01, d_safe=0.02, point_down=False, max_approach=0.3, points=arm.points)
         q = viz.PLANAR_Q0.copy()
         for k in range(600):
             qp, _ = ctl.assemble(q, goal)

@@ -24,6 +24,7 @@ TERMS = {
     "FCL": "the Flexible Collision Library",
     "relaxed product": "*relaxed* because rules are dropped",
     "OSQP": "a quadratic-program solver",
+    "DAQP": "a dual active-set solver for small dense QPs",
     "cvxpy": "a\nmodelling language for convex optimisation problems",
     "URDF": "the Unified Robot\nDescription Format",
     "co-safe": "a *finite* sequence of\nactions can satisfy",

@@ -115,3 +115,36 @@ def test_the_cell_scans_survive_any_source():
         assert checks.labkit_imports(source) == []
     assert checks.labkit_imports("from labkit import ltl\nimport labkit.robot.dh\nfrom . import x") == \
         ["labkit", "labkit.ltl", "labkit.robot.dh"]
+
+
+def test_link_plane_motions_accepts_the_two_end_rows_and_tells_a_one_end_design_apart():
+    """The comparer samples the link; the two ends' rows (eq. 3, affine along the link) must
+    match it exactly at random states, and the far end's rows alone must not where the near
+    end is the lower one, close to the plane and able (within the velocity limits) to approach
+    it faster than eq. (3) permits."""
+    import numpy as np
+
+    from labkit.grading.checks import link_plane_motions
+    from labkit.robot import planar
+
+    arm, rng = planar(), np.random.default_rng(16)
+
+    def rows(q, link, normal, offset, d_safe, eta, ends):
+        frames, n = arm.frames(q), np.asarray(normal)
+        points = [frames[e][:3, 3] for e in ends]
+        return (np.array([-n @ arm.jacobian(q, point=p, link=link)[:3] for p in points]),
+                np.array([eta * (n @ p - offset - d_safe) for p in points]))
+
+    told_apart = 0
+    for _ in range(20):
+        q, link = arm.random_q(rng), int(rng.integers(2, 4))   # links 2, 3: both ends move
+        near, far = (arm.frames(q)[e][2, 3] for e in (link - 1, link))
+        offset = min(near, far) - 0.02 - float(rng.uniform(0.0, 0.03))   # just below the link's lower end
+        problem = (q, link, (0.0, 0.0, 1.0), offset, 0.02, 2.0)
+        assert link_plane_motions(rows(*problem, ends=(link - 1, link)), problem) is None
+        (W_near,), (w_near,) = rows(*problem, ends=(link - 1,))
+        if near < far and np.abs(W_near) @ arm.qd_max > w_near + 0.05:   # the near end can approach too fast
+            assert link_plane_motions(rows(*problem, ends=(link,)), problem) == \
+                "allows a velocity that the constraint forbids"
+            told_apart += 1
+    assert told_apart >= 5
