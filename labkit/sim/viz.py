@@ -16,6 +16,7 @@ from labkit import fast_mode
 from labkit.planning import load_scene
 from labkit.registry import Figure
 from labkit.sim.camera import label, snapshot
+from labkit.sim.clearance import CUTOFF
 from labkit.sim.run import run_task
 from labkit.sim.world import build_world
 
@@ -148,7 +149,7 @@ def plot_replans(run):
     for k in range(1, len(plans)):
         starts.append(next(s.index for s in records if s.plan == k))
     width = max(st + len(p) for st, p in zip(starts, plans))
-    fig, ax = plt.subplots(figsize=(max(7.0, 0.32 * width), 1.1 + 0.75 * len(plans)))
+    fig, ax = plt.subplots(figsize=(max(7.0, 0.36 * width), 1.1 + 0.75 * len(plans)))
     for row, (plan, first) in enumerate(zip(plans, starts)):
         done = {s.index: s for s in records if s.plan == row}
         y = len(plans) - 1 - row
@@ -160,7 +161,7 @@ def plot_replans(run):
             if rec is not None and rec.status != "done":
                 ax.add_patch(plt.Rectangle((x - 0.45, y - 0.32), 0.9, 0.64, fill=False, ec="#d62728", lw=2))
             what = step.target or step.ee
-            ax.text(x, y, f"{step.action[0]}\n{what[:5]}", ha="center", va="center", fontsize=6,
+            ax.text(x, y, f"{step.action[0]}\n{what}", ha="center", va="center", fontsize=6,
                     alpha=1.0 if rec else 0.4)
     for r in run.replans:
         x = next((s.index for s in records if s.start >= r.time - 1e-9), width) - 0.5
@@ -214,7 +215,8 @@ def plot_ee_path(ex, scene, title: str = ""):
 
 def plot_clearance(ex, title: str = ""):
     """Clearance (fcl) of the robot to each body over time (left) and of each link group to any
-    body (right), with the minimum. Values above 5 cm are lower bounds (the monitor's cutoff)."""
+    body (right), with the minimum. Values below the monitor's cutoff (5 cm, dotted) are exact;
+    above it a value may be a lower bound (:mod:`labkit.sim.clearance`)."""
     fig, (ax, ag) = plt.subplots(1, 2, figsize=(12, 4), sharey=True)
     for axis, data, names in ((ax, ex.clearance, ex.clearance_names), (ag, ex.link_clearance, ex.link_names)):
         if not len(ex.t):
@@ -230,6 +232,8 @@ def plot_clearance(ex, title: str = ""):
         axis.annotate(f"min {low[k] * 1000:.1f} mm", (ex.t[k], low[k]), xytext=(10, 25),
                       textcoords="offset points", arrowprops={"arrowstyle": "->"}, fontsize=8)
         axis.axhline(0.0, color="r", lw=0.8, ls="--")
+        axis.axhline(CUTOFF, color="0.4", lw=0.8, ls=":",
+                     label=f"{CUTOFF * 100:g} cm, the monitor's cutoff:\nexact below, a lower bound above")
         axis.set_yscale("symlog", linthresh=0.01)
         axis.set_xlabel("time (s)")
         axis.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))

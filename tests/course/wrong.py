@@ -246,6 +246,10 @@ WRONG = {
         "no way back up after GRASP or PLACE": [
             ('return [("reach", action.lower()), (gripper, None), ("reach", "travel")]',
              'return [("reach", action.lower()), (gripper, None)]')],
+        "GRASP in four phases (over the object at the travel height first)": [
+            ('return [("reach", action.lower()), (gripper, None), ("reach", "travel")]',
+             'return ([("reach", "travel")] if action == "GRASP" else []) + [("reach", action.lower()), (gripper, None), '
+             '("reach", "travel")]')],
         "close and open swapped": [('gripper = "close" if action == "GRASP" else "open"',
                                     'gripper = "open" if action == "GRASP" else "close"')],
         "bad input not refused": [
@@ -284,8 +288,8 @@ WRONG = {
             ("        before, after = after, dfa.step(after, letter)\n", "        after = dfa.step(after, letter)\n")],
         "the last letter read twice": [("    return before, after\n", "    return after, dfa.step(after, word[-1])\n")],
         "before and after swapped": [("    return before, after\n", "    return after, before\n")],
-        "a stopped step keeps its location": [
-            ('    if finished or (action in ("GRASP", "PLACE") and held is None):', "    if True:")],
+        "a stopped step with an empty hand at its location, a MOVE on its way too": [
+            ('    if finished or (action in ("GRASP", "PLACE") and held is None):', "    if finished or held is None:")],
         "a stopped step always at inter, even with the hand over its location": [
             ('    if finished or (action in ("GRASP", "PLACE") and held is None):', "    if finished:")],
         "a MOVE node with an object in the hand": [
