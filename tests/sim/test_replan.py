@@ -88,6 +88,10 @@ def test_task1_meat_taken_back_before_it_was_needed(scene):
     interrupted = [s for s in report["steps"] if s["status"] == "interrupted"]
     assert [(s["action"], s["ee"]) for s in interrupted] == [("GRASP", "wait")]   # empty hand: stopped at once
     assert replan.start.ee == "wait" and replan.plan.nodes[1].action == "GRASP"
+    from labkit.sim.viz import plot_replans   # each step named in full: pers-1 and pers-2 told apart
+
+    texts = {t.get_text() for t in plot_replans(run).axes[0].texts}
+    assert {"M\npers-1", "H\nsalad", "G\nbook"} <= texts and not any(t.endswith("-") for t in texts)
 
 
 def test_task1_salad_taken_back_after_it_was_needed(scene):
