@@ -317,7 +317,7 @@ class Controller:
 
         Returns ``(qp, info)`` with ``info = (task_error, down_error, position, clearance, on)``.
         """
-        qp, x_tilde, down, position, gap, on = self._assemble(q, goal, kinematics)
+        qp, x_tilde, down, position, gap, on, _ = self._assemble(q, goal, kinematics)
         return qp, (x_tilde, down, position, self._rows.clearance(gap), on)
 
     def _assemble(self, q, goal: Goal, kinematics=None):
@@ -332,14 +332,14 @@ class Controller:
         for i, j, lo_edge, hi_edge in self._bands:
             if ql[j] < lo_edge or ql[j] > hi_edge:
                 self._limit_row(i, j, ql[j], lo_edge, hi_edge, A, b)
+        yaw_error = None
         if goal.grip_axis is not None:  # the yaw term (module docstring), one more cost row
-            row, value, self._yaw_error = yaw_row(*self._kin.pose_jacobian(ql), goal.grip_axis, self._sqrt_w_yaw,
-                                                  self.eta)
+            row, value, yaw_error = yaw_row(*self._kin.pose_jacobian(ql), goal.grip_axis, self._sqrt_w_yaw, self.eta)
             A, b = np.vstack([A, row]), np.append(b, value)
         lower, upper = self._box(ql)
         position = Ph[0, :3].copy()
         x_tilde, down = position.item(2) - goal.height, acos(min(1.0, max(-1.0, -Ph.item(-2))))
-        return QP(A, b, self.lam, W, w, lower, upper), x_tilde, down, position, gap, on
+        return QP(A, b, self.lam, W, w, lower, upper), x_tilde, down, position, gap, on, yaw_error
 
     def _limit_row(self, i, j, x, lo_edge, hi_edge, A, b) -> None:
         """Fill row i of the joint-limit repulsion (the last rows of ``A``, ``b``; module docstring) for
@@ -370,8 +370,7 @@ class Controller:
         region rows' ``residual`` is then negative by the relaxation. If even that is
         infeasible: ``q_dot = 0`` with ``"infeasible-safe-stop"`` (or ``"solver-failed"``).
         """
-        self._yaw_error = None
-        qp, x_tilde, down, p, gap, on = self._assemble(q, goal)
+        qp, x_tilde, down, p, gap, on, yaw_error = self._assemble(q, goal)
         sol, status, seconds = self._solver.solve(qp), "optimal", 0.0
         if sol.status != "optimal":
             seconds += sol.seconds
@@ -384,7 +383,7 @@ class Controller:
             status = "infeasible-safe-stop" if sol.status == "infeasible" else "solver-failed"
         seconds += sol.seconds
         return StepResult(qdot, status, sol.detail, x_tilde, down, p, self._names, on, qp, seconds, (self._rows, gap),
-                          self._yaw_error)
+                          yaw_error)
 
 
 def yaw_row(pose, jac, grip_axis, weight: float = 1.0, eta: float = 1.0) -> tuple:

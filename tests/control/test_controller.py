@@ -217,3 +217,19 @@ def test_the_backends_agree_along_the_benchmark_loop():
         retried += "default tolerances" in r["cvxpy"].detail
     print(f"\nbenchmark loop: max |qdot - qdot_daqp| {worst}; cvxpy retried at 1e-8 on {retried} states")
     assert max(worst.values()) <= 1e-6
+
+
+def test_step_reports_the_yaw_error_of_a_grip_axis_goal():
+    """``StepResult.yaw_error`` is the sine of the angle about the vertical from the tool's x axis
+    (by the arm's own forward kinematics) to the grip axis; None for a goal without one."""
+    from labkit.robot import jaco
+
+    arm, rng = jaco(), np.random.default_rng(5)
+    controller = Controller(arm)
+    region = Region([0.0, -0.5, 0.8], [0.2, 0.2, 0.2])
+    for _ in range(20):
+        q, u = arm.random_q(rng, margin=0.2), np.append(rng.normal(size=2), 0.0)
+        x = arm.ee_pose(q)[:3, 0]
+        v = np.cross([0.0, 0.0, 1.0], u / np.linalg.norm(u))
+        assert controller.step(q, Goal(region, grip_axis=u)).yaw_error == pytest.approx(x @ v, abs=1e-12)
+        assert controller.step(q, Goal(region)).yaw_error is None
