@@ -265,6 +265,7 @@ class Controller:
         limited = np.isfinite(arm.q_min) & np.isfinite(arm.q_max)
         self._limited = np.flatnonzero(limited) if self.w_limit > 0 else np.zeros(0, dtype=int)
         self._sqrt_w_limit = float(np.sqrt(self.w_limit))
+        self._limit0 = 1 + 3 * self.point_down  # the first joint-limit row of A (after the task and down rows)
         self._band_lo = arm.q_min[self._limited] + self.limit_band  # the bands' inner edges
         self._band_hi = arm.q_max[self._limited] - self.limit_band
         self._bands = tuple(zip(range(len(self._limited)), self._limited.tolist(), self._band_lo.tolist(),
@@ -297,6 +298,9 @@ class Controller:
             if self.point_down:
                 extra += [(axis, s * e, -s * e[2], eta) for e in np.eye(3)]
             extra += [(0, np.zeros(3), 0.0, 0.0)] * len(self._limited)
+            # the yaw term of a grip axis: one more zero row, filled in by assemble() (stacked last)
+            self._yaw_v = None if goal.grip_axis is None else _yaw_direction(goal.grip_axis)
+            extra += [(0, np.zeros(3), 0.0, 0.0)] * (goal.grip_axis is not None)
             self._rows = RowPass(goal.region, goal.keep_out, goal.cylinders, [c.radius for c in self.points],
                                  self.d_safe, eta, self.max_approach, extra)
             self._goal, self._names = goal, goal.row_names(self.points)
@@ -333,9 +337,8 @@ class Controller:
             if ql[j] < lo_edge or ql[j] > hi_edge:
                 self._limit_row(i, j, ql[j], lo_edge, hi_edge, A, b)
         yaw_error = None
-        if goal.grip_axis is not None:  # the yaw term (module docstring), one more cost row
-            row, value, yaw_error = yaw_row(*self._kin.pose_jacobian(ql), goal.grip_axis, self._sqrt_w_yaw, self.eta)
-            A, b = np.vstack([A, row]), np.append(b, value)
+        if goal.grip_axis is not None:  # the yaw term (module docstring): the last cost row
+            A[-1], b[-1], yaw_error = _yaw_row(*self._kin.x_axis(ql), self._yaw_v, self._sqrt_w_yaw, self.eta)
         lower, upper = self._box(ql)
         position = Ph[0, :3].copy()
         x_tilde, down = position.item(2) - goal.height, acos(min(1.0, max(-1.0, -Ph.item(-2))))
@@ -346,7 +349,7 @@ class Controller:
         joint j at ``x``, inside a band: depth s_i into the band before the lower or upper limit."""
         band = self.limit_band
         lo, hi = max((lo_edge - x) / band, 0.0), max((x - hi_edge) / band, 0.0)
-        s, row = self._sqrt_w_limit * (lo + hi), len(b) - len(self._bands) + i
+        s, row = self._sqrt_w_limit * (lo + hi), self._limit0 + i
         A[row, j], b[row] = s, -s * self.k_limit * band * (lo - hi)
 
     # ------------------------------------------------------------------ solve
@@ -396,13 +399,21 @@ def yaw_row(pose, jac, grip_axis, weight: float = 1.0, eta: float = 1.0) -> tupl
     >>> round(e, 6), row.round(6).tolist()          # 45 deg off; turning +z reduces the error
     (-0.707107, [0.707107])
     """
+    return _yaw_row(np.asarray(pose, dtype=float)[:3, 0], jac[3:], _yaw_direction(grip_axis), weight, eta)
+
+
+def _yaw_direction(grip_axis) -> np.ndarray:
+    """``z_w x u`` of the yaw term, ``u`` the grip axis made horizontal and unit."""
     u = np.asarray(grip_axis, dtype=float)
-    v = np.array([-u[1], u[0], 0.0]) / np.hypot(u[0], u[1])  # z_w x u
-    x = np.asarray(pose, dtype=float)[:3, 0]
+    return np.array([-u[1], u[0], 0.0]) / np.hypot(u[0], u[1])
+
+
+def _yaw_row(x, J_w, v, weight: float, eta: float) -> tuple:
+    """:func:`yaw_row` from the tool's x axis ``x``, the angular Jacobian ``J_w`` (3, n) and ``v = z_w x u``."""
     e = float(x @ v)
     (x0, x1, x2), (v0, v1, v2) = x.tolist(), v.tolist()
     x_cross_v = np.array([x1 * v2 - x2 * v1, x2 * v0 - x0 * v2, x0 * v1 - x1 * v0])  # np.cross, without its overhead
-    return weight * (x_cross_v @ jac[3:]), weight * eta * e, e
+    return weight * (x_cross_v @ J_w), weight * eta * e, e
 
 
 def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float = 0.01, until=None):

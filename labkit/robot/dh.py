@@ -348,6 +348,7 @@ class PointKinematics:
         self._pose_src = np.array([*range(ee_R, ee_R + 3), ee_p, *range(ee_R + 3, ee_R + 6), ee_p + 1,
                                    *range(ee_R + 6, ee_R + 9), ee_p + 2, zero, zero, zero, one], dtype=np.intp)
         self._jw_src = np.array([[z_at[j] + c for j in range(n)] for c in range(3)], dtype=np.intp)
+        self._x_src = np.arange(ee_R, ee_R + 9, 3)  # the tool's x axis: column 0 of the rotation
         self._last = (None, None)  # the last q and its numbers
 
     def _values(self, q) -> np.ndarray:
@@ -428,3 +429,9 @@ class PointKinematics:
         jac[:3] = self._jacobians(v)[1][0]
         jac[3:] = v.take(self._jw_src)
         return v.take(self._pose_src).reshape(4, 4), jac
+
+    def x_axis(self, q) -> tuple:
+        """The tool's x axis (3,) and the angular rows ``J_w`` (3, n) of :meth:`pose_jacobian`,
+        without the pose and the translation rows (the same pass: free after :meth:`stacked` at ``q``)."""
+        v = self._values(q)
+        return v.take(self._x_src), v.take(self._jw_src)
