@@ -191,6 +191,12 @@ class StepResult:
         rows, gap = self.gaps
         return rows.clearance(gap)
 
+    @property
+    def region_clearance(self) -> np.ndarray:
+        """``clearance[:4]`` (the four region faces, m), computed alone: what a loop reads every step."""
+        rows, gap = self.gaps
+        return rows.face_clearance(gap)
+
     @cached_property
     def residual(self) -> np.ndarray:
         """``w - W qdot`` per VFI row (>= 0 when the row holds)."""

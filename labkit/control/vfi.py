@@ -291,6 +291,7 @@ class RowPass:
             self._sum[3 * n_pair:3 * n_pair + 3, row] = eta
         self._J_rows = 3 * S
         self._side_R = np.array([R[c] + r[k] for k, c in pairs])
+        self._side_R2 = self._side_R**2
         self._side_V = np.array([index[(k, "side", c)] * 3 * S + 3 * k + e for k, c in pairs for e in range(3)],
                                 dtype=np.intp)
 
@@ -313,7 +314,12 @@ class RowPass:
     def clearance(self, gap) -> np.ndarray:
         """The clearances (m) of the VFI rows from the ``gap`` that :meth:`__call__` returns: the
         same ``d - safe`` for planes and tops, ``sqrt(D) - R`` for sides (the gap holds ``eta (D - R^2)``)."""
-        out = np.array(gap, dtype=float) / self._eta
-        sides = self._side_rows
-        out.put(sides, np.sqrt(out.take(sides) + self._side_R**2) - self._side_R)
+        out = np.true_divide(gap, self._eta)
+        if self._X:
+            sides = self._side_rows
+            out.put(sides, np.sqrt(out.take(sides) + self._side_R2) - self._side_R)
         return out
+
+    def face_clearance(self, gap) -> np.ndarray:
+        """The first four entries of :meth:`clearance` (the region faces, planes: ``d - d_safe``), alone."""
+        return np.true_divide(gap[:4], self._eta)

@@ -233,3 +233,29 @@ def test_step_reports_the_yaw_error_of_a_grip_axis_goal():
         v = np.cross([0.0, 0.0, 1.0], u / np.linalg.norm(u))
         assert controller.step(q, Goal(region, grip_axis=u)).yaw_error == pytest.approx(x @ v, abs=1e-12)
         assert controller.step(q, Goal(region)).yaw_error is None
+
+
+def test_the_yaw_row_is_the_last_cost_row_and_the_limit_rows_stay_in_place():
+    """A grip axis adds :func:`yaw_row` of the arm's own kinematics as the last row of ``A``, ``b``;
+    the joint-limit rows before it are those of the same goal without a grip axis."""
+    from labkit.control.controller import yaw_row
+    from labkit.robot import jaco
+
+    arm, rng = jaco(), np.random.default_rng(7)
+    controller = Controller(arm, w_yaw=4.0)
+    region = Region([0.0, -0.5, 0.8], [0.2, 0.2, 0.2])
+    for _ in range(20):
+        q, u = arm.random_q(rng), np.append(rng.normal(size=2), 0.0)  # no margin: some joints in their bands
+        with_axis, without = controller.step(q, Goal(region, grip_axis=u)).qp, controller.step(q, Goal(region)).qp
+        row, value, _ = yaw_row(*arm.kinematics(q), u, 2.0, controller.eta)
+        assert np.allclose(with_axis.A[-1], row, atol=1e-12) and with_axis.b[-1] == pytest.approx(value, abs=1e-12)
+        assert np.array_equal(with_axis.A[:-1], without.A) and np.array_equal(with_axis.b[:-1], without.b)
+
+
+def test_region_clearance_is_the_first_four_clearances(paper):
+    arm = paper.arm
+    controller = Controller(arm, points=arm.points)
+    goal = paper.goal(paper.scene.location_names[0], paper.top + 0.1)
+    for q in (paper.q_ready, paper.q_ready + 0.3):
+        result = controller.step(q, goal)
+        assert np.array_equal(result.region_clearance, result.clearance[:4])

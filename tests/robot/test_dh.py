@@ -105,6 +105,9 @@ def test_point_kinematics_match_finite_differences(name):
         for k, point in enumerate(points, start=1):  # the reference Jacobian of a point on a link
             assert np.allclose(J[k], arm.jacobian(q, P[k], link=point.link)[:3], atol=1e-12)
         assert np.allclose(kin.pose_jacobian(q)[1], arm.jacobian(q), atol=1e-12)
+        pose, jac = kin.pose_jacobian(q)
+        x, J_w = kin.x_axis(q)  # the same numbers as the pose's x axis and the angular rows
+        assert np.array_equal(x, pose[:3, 0]) and np.array_equal(J_w, jac[3:])
     assert worst_p <= 1e-12 and worst_j <= 1e-6, (worst_p, worst_j)
 
 
