@@ -259,3 +259,15 @@ def test_region_clearance_is_the_first_four_clearances(paper):
     for q in (paper.q_ready, paper.q_ready + 0.3):
         result = controller.step(q, goal)
         assert np.array_equal(result.region_clearance, result.clearance[:4])
+
+
+def test_the_backends_agree_on_a_grip_axis_goal():
+    """The yaw row is part of the compiled problem's shape: cvxpy solves it as DAQP does (before, its
+    solver was compiled one cost row short, failed, and the step came back ``"relaxed"``)."""
+    from labkit.robot import jaco
+    from labkit.robot.jaco import Q_HOME
+
+    goal = Goal(Region([0.3, -0.3, 0.3], [0.2, 0.2, 0.2]), grip_axis=[1.0, 0.0, 0.0])
+    results = {b: Controller(jaco(), backend=b).step(Q_HOME, goal) for b in ("daqp", "cvxpy")}
+    assert [r.status for r in results.values()] == ["optimal", "optimal"]
+    assert np.abs(results["cvxpy"].qdot - results["daqp"].qdot).max() <= 1e-6
