@@ -12,13 +12,16 @@ and the fingers against the object being grasped, carried or placed (``grip``) -
 measured, but count only as contact and penetration, not as clearance: touching that
 object is the point of the step, going into it is not.
 
-Speed: each pair first gets a lower bound, the distance between the axis-aligned boxes
-around its two shapes (exact for the table and the walls). fcl computes the pair only
-when that bound is below :data:`CUTOFF` or below the smallest distance seen so far for
-the pair's link group or body. So, per step, every value below ``CUTOFF`` is exact
-(above it, a lower bound that is itself above ``CUTOFF``), every penetration is exact,
-and the run minima per link group and per body (:meth:`ClearanceMonitor.minima`) are
-exact: a pair whose bound exceeds the minimum so far cannot lower it.
+Speed: the monitor measures many control steps at once (:meth:`ClearanceMonitor.measure_steps`;
+the executor hands it each plan step's poses when the step ends). Every pair first gets a
+lower bound: from the spheres covering its two shapes (:func:`covering_spheres`) at the
+last step where they were computed (every :data:`REFRESH` of motion), less how far the
+shapes have moved since. fcl computes a pair at a step only when that bound is below
+:data:`CUTOFF`; and, to find the run minima, the pairs whose bound is below the smallest
+distance seen so far for their link group or body, smallest bound first, until none is
+(branch and bound). So, per step, every value below ``CUTOFF`` is exact (above it, a
+lower bound that is itself above ``CUTOFF``), every penetration is exact, and the run
+minima per link group and per body (:meth:`ClearanceMonitor.minima`) are exact.
 """
 from __future__ import annotations
 
@@ -47,8 +50,10 @@ GRIP_GROUPS = ("hand", "fingers")
 BASE_LINK = "jaco_link_0"
 #: Distances below this (m) are computed exactly at every step.
 CUTOFF = 0.05
-#: The covering spheres' bounds are computed anew once a shape has moved by this much (m).
-REFRESH = 0.02
+#: Steps either side of a pair's exact distance whose bounds it tightens (fewer: less work, more fcl calls).
+COHERENCE = 25
+#: The covering spheres' bounds are computed anew once a shape has moved along a path this long (m).
+REFRESH = 0.01
 #: A pair's last exact distance is reused while its relative pose moves by less than this
 #: (m, and rad in each rotation entry): resting objects jitter by ~1 um a step in PyBullet.
 REUSE = 1e-5
@@ -73,18 +78,15 @@ def _transform(T) -> fcl.Transform:
     return fcl.Transform(T[:3, :3], T[:3, 3])
 
 
-def _shift(T, T0, reach_one) -> np.ndarray:
-    """How far (m) any point of each shape moved from poses ``T0`` to ``T`` (k, 4, 4), at most:
-    ``|dt| + |dR|_F reach``, ``reach_one`` (k, 2) the farthest point from each shape's origin, and 1."""
-    d = (T - T0).reshape(-1, 16)
+
+def _shift(T, T0, reach, weight=None) -> np.ndarray:
+    """How far (m) any point of each shape moved from poses ``T0`` to ``T`` (..., k, 4, 4), at most:
+    ``|dt| + |dR|_F reach`` (``reach`` (k,) the farthest point from each shape's origin; ``weight``
+    (k, 3) the rotation's columns that count: a cylinder turned about its own axis has not moved)."""
+    d = T[..., :3, :] - T0[..., :3, :]
     d *= d
-    return np.einsum("ij,ij->i", np.sqrt(d @ _POSE_R_T), reach_one)
-
-
-#: Sums a relative pose's squared changes, (R | t) flattened row by row (12,), into those of R and of t (2,).
-_ROTATION_TRANSLATION = np.tile([[1.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]], (3, 1))
-#: The same for a whole 4x4 pose flattened (16,): its last row does not change.
-_POSE_R_T = np.vstack([_ROTATION_TRANSLATION, np.zeros((4, 2))])
+    dR = d[..., :3].sum(axis=-2) if weight is None else d[..., :3].sum(axis=-2) * weight
+    return np.sqrt(dR.sum(axis=-1)) * reach + np.sqrt(d[..., 3].sum(axis=-1))
 
 
 def covering_spheres(kind: str, size) -> tuple:
@@ -115,6 +117,7 @@ def covering_spheres(kind: str, size) -> tuple:
     return centres, np.full(n, float(np.sqrt(piece ** 2 + corner)))
 
 
+
 class _Shapes:
     """k shapes as fcl objects, placed on demand."""
 
@@ -131,6 +134,7 @@ class _Shapes:
         return self.objects[i]
 
 
+
 class _Cover:
     """The covering spheres of k shapes (:func:`covering_spheres`), for lower bounds."""
 
@@ -138,20 +142,20 @@ class _Cover:
         covers = [covering_spheres(k, s) for k, s in zip(kinds, sizes)]
         self.owner = np.concatenate([np.full(len(r), i) for i, (_, r) in enumerate(covers)])
         self.starts = np.flatnonzero(np.r_[True, np.diff(self.owner) != 0])
-        self.centres = np.vstack([c for c, _ in covers])[:, :, None]
+        self.centres = np.vstack([c for c, _ in covers])
         self.radii = np.concatenate([r for _, r in covers])
 
     def bounds(self, T, parts_T, half, round_) -> np.ndarray:
-        """Lower bounds (k, parts) on the distance of the k shapes at poses ``T`` to boxes of
-        half sizes ``half`` (parts, 3) grown by ``round_`` (parts,) at ``parts_T``: from each
-        covering sphere's centre to each box, less the sphere's radius, the smallest over a
-        shape's spheres."""
-        T = T[self.owner]
-        c = np.matmul(T[:, :3, :3], self.centres)[:, :, 0] + T[:, :3, 3]
-        local = np.matmul(c[None, :, :] - parts_T[:, None, :3, 3], parts_T[:, :3, :3])  # (parts, spheres, 3)
-        out = np.maximum(np.abs(local) - half[:, None, :], 0.0)
-        d = np.sqrt(np.einsum("psi,psi->ps", out, out)) - round_[:, None] - self.radii[None, :]
-        return np.minimum.reduceat(d, self.starts, axis=1).T
+        """Lower bounds (steps, k, parts) on the distance of the k shapes at poses ``T`` (steps, k, 4, 4)
+        to boxes of half sizes ``half`` (parts, 3) grown by ``round_`` (parts,) at ``parts_T`` (steps,
+        parts, 4, 4): from each covering sphere's centre to each box, less the sphere's radius, the
+        smallest over a shape's spheres."""
+        T = T[:, self.owner]
+        c = np.einsum("asij,sj->asi", T[..., :3, :3], self.centres) + T[..., :3, 3]       # (steps, spheres, 3)
+        local = np.matmul(c[:, None] - parts_T[:, :, None, :3, 3], parts_T[:, :, :3, :3])  # (steps, parts, spheres, 3)
+        out = np.maximum(np.abs(local) - half[None, :, None], 0.0)
+        d = np.sqrt(np.einsum("apsi,apsi->aps", out, out)) - round_[None, :, None] - self.radii
+        return np.minimum.reduceat(d, self.starts, axis=2).transpose(0, 2, 1)
 
 
 @dataclass(frozen=True)
@@ -166,6 +170,24 @@ class Measure:
     by_group: np.ndarray
     penetration: float
     grip: float
+
+
+
+@dataclass(frozen=True)
+class Measures:
+    """:class:`Measure` of N control steps, as arrays: ``by_body`` (N, bodies), ``by_group``
+    (N, groups), ``penetration`` (N,), ``grip`` (N,); ``measures[k]`` is step k's."""
+
+    by_body: np.ndarray
+    by_group: np.ndarray
+    penetration: np.ndarray
+    grip: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.penetration)
+
+    def __getitem__(self, k: int) -> Measure:
+        return Measure(self.by_body[k], self.by_group[k], float(self.penetration[k]), float(self.grip[k]))
 
 
 class ClearanceMonitor:
@@ -190,10 +212,10 @@ class ClearanceMonitor:
     groups, bodies : tuple of str
         the names of :attr:`Measure.by_group` and :attr:`Measure.by_body`.
 
-    A pair computed before is computed again only when it may have come below the
-    threshold: its last distance, less how far its shapes have moved relative to each
-    other since, is also a lower bound (a cylinder turned about its own axis has not
-    moved); pairs that moved by less than :data:`REUSE` keep their last distance.
+    A pair below ``CUTOFF`` is computed again only when it may have changed: while the sum
+    of its relative pose's changes since its last exact distance (the Hausdorff distance of
+    the mover's shape, step to step) stays below :data:`REUSE`, that distance is kept; while
+    that distance less the sum stays at or above ``CUTOFF``, the difference is its bound.
     """
 
     def __init__(self, parts, objects: dict, base=np.eye(4), exact: bool = False):
@@ -203,20 +225,17 @@ class ClearanceMonitor:
         self.groups = tuple(name for name, _ in LINK_GROUPS) + (HELD,)
         self.links = tuple(dict.fromkeys(s.link for s in shapes if s.link != BASE_LINK))
         link_of = np.array([self.links.index(s.link) if s.link != BASE_LINK else -1 for s in shapes])
+        n = self._n = len(shapes)
         self._moving = np.flatnonzero(link_of >= 0)
-        self._link_of = link_of[self._moving]
-        self._local = np.array([s.pose for s in shapes])[self._moving]
-        n = len(shapes)
-        self._poses = np.tile(np.eye(4), (n + 1 + len(parts) + len(objects), 1, 1))  # the movers, then the parts
-        self._movers = self._poses[:n + 1]  # the robot's shapes, then the held object
-        self._movers[:n] = [np.asarray(base, float) @ s.pose for s in shapes]  # the base's stay there
         if np.any(np.diff(self._moving) != 1) or (len(self._moving) and self._moving[-1] != n - 1):
             raise ValueError("ClearanceMonitor: the base link's shapes must come first")
-        self._moving_T = self._movers[self._moving[0]:n] if len(self._moving) else self._movers[:0]
+        self._first = int(self._moving[0]) if len(self._moving) else n
+        self._link_of = link_of[self._moving]
+        self._local = np.array([s.pose for s in shapes])[self._moving]
+        self._base_T = np.array([np.asarray(base, float) @ s.pose for s in shapes])[:self._first]
         self._robot = _Shapes([s.kind for s in shapes], [s.size for s in shapes])
         self._group = np.array([group_of[s.link] for s in shapes] + [len(LINK_GROUPS)])
         self._group_starts = np.flatnonzero(np.r_[True, np.diff(self._group) != 0])
-        parts = list(parts)
         self.objects = tuple(objects)
         self.bodies = tuple(dict.fromkeys(part.body for part in parts)) + self.objects
         self._body = np.array([self.bodies.index(part.body) for part in parts]
@@ -228,37 +247,37 @@ class ClearanceMonitor:
         sizes = [part.size for part in parts] + [tuple(v) for v in objects.values()]
         self._parts = _Shapes(kinds, sizes)
         self._n_static = len(parts)
-        self._parts_T = self._poses[n + 1:]
-        if parts:
-            self._parts_T[:len(parts)] = [part.pose for part in parts]
+        self._n_parts = len(kinds)
+        self._static_T = np.array([part.pose for part in parts]).reshape(-1, 4, 4)
         for i in range(self._n_static):
-            self._parts.place(i, self._parts_T[i])
-        self._half = np.array([np.asarray(z, float) / 2 if k == "box" else np.zeros(3) for k, z in zip(kinds, sizes)])
+            self._parts.place(i, self._static_T[i])
+        self._half = np.array([np.asarray(z, float) / 2 if k == "box" else np.zeros(3)
+                               for k, z in zip(kinds, sizes)]).reshape(-1, 3)
         self._round = np.array([0.0 if k == "box" else float(z[0]) for k, z in zip(kinds, sizes)])
-        robot_kinds, robot_sizes = [s.kind for s in shapes], [s.size for s in shapes]
-        self._covers = {None: _Cover(robot_kinds, robot_sizes)}
-        self._covers.update({o: _Cover(robot_kinds + ["box"], robot_sizes + [tuple(v)]) for o, v in objects.items()})
+        self._cover = _Cover([s.kind for s in shapes], [s.size for s in shapes])
+        self._object_covers = {o: _Cover(["box"], [tuple(v)]) for o, v in objects.items()}
         self._sizes = {o: np.asarray(v, float) for o, v in objects.items()}
         self._held_shapes = {o: _Shapes(["box"], [tuple(v)]) for o, v in objects.items()}
         self._table = self._body == self.bodies.index("table") if "table" in self.bodies else np.zeros(len(kinds), bool)
         self._modes, self._held = {}, None
-        self._rel = np.full((n + 1, len(kinds), 12), np.nan)  # the mover's pose (R | t) in the part's frame, last time
-        self._val = np.full((n + 1, len(kinds)), np.nan)       # the pair's distance then
-        # a cylinder is the same set turned about its axis: only its axis (R's third column) and centre count
-        self._weight = np.ones((n + 1, 12))
-        self._weight[[i for i, s in enumerate(shapes) if s.kind == "cylinder"]] = [0, 0, 1, 1] * 3
-        reach = [np.linalg.norm(np.asarray(s.size) / 2) if s.kind == "box" else s.size[1] / 2 + s.size[0] for s in shapes]
-        part_reach = [float(np.linalg.norm(h)) + r for h, r in zip(self._half, self._round)]
-        # the movers' reach (the held object's set when it changes), then the parts', each beside a 1
-        self._reach_one = np.column_stack([reach + [0.0] + part_reach, np.ones(len(reach) + 1 + len(part_reach))])
-        self._pairs = {}  # the flat indices of a set of candidate pairs -> (ms, js, their weights and reach_one)
-        self._n_parts = len(kinds)
+        # the movers' reach (the held object's set when it changes) and which rotation columns count
+        self._reach = np.array([np.linalg.norm(np.asarray(s.size) / 2) if s.kind == "box" else s.size[1] / 2 + s.size[0]
+                                for s in shapes] + [0.0])
+        self._weight = np.ones((n + 1, 3))
+        self._weight[[i for i, s in enumerate(shapes) if s.kind == "cylinder"]] = (0.0, 0.0, 1.0)
+        self._object_reach = np.array([float(np.linalg.norm(h)) for h in self._half[self._n_static:]])
+        # each pair's last exact distance, the summed change of its relative pose since, that pose last seen
+        pairs = (n + 1) * self._n_parts
+        self._last, self._path = np.full(pairs, np.nan), np.full(pairs, np.inf)
+        self._rel = np.full((pairs, 3, 4), np.nan)
+        # each pair's last exact distance computed anywhere and its relative pose then
+        self._found, self._found_rel = np.full(pairs, np.nan), np.full((pairs, 3, 4), np.nan)
         self._run_group = np.full(len(self.groups), np.inf)
         self._run_body = np.full(len(self.bodies), np.inf)
-        self._thresholds = {}  # (held, grip, support) -> the threshold of each pair
-        self._bounds, self._at = None, None
         self._exact = bool(exact)
         self.max_penetration = 0.0
+        self._fixed = np.array([[self._distance(m, j, self._base_T[m], self._static_T[j]) for j in range(self._n_static)]
+                                for m in range(self._first)]).reshape(self._first, self._n_static)
 
     def minima(self) -> tuple:
         """``(by_group, by_body)``: the exact smallest clearance of each link group and to each
@@ -267,15 +286,22 @@ class ClearanceMonitor:
 
     def robot_poses(self, link_poses) -> np.ndarray:
         """World poses (shapes, 4, 4) of the robot's collision shapes from the link poses."""
-        T = self._movers[:-1].copy()
-        T[self._moving] = np.matmul(np.asarray(link_poses, float)[self._link_of], self._local)
+        return self._movers(np.asarray(link_poses, float)[None], None)[0, :-1]
+
+    def _movers(self, links, held_T) -> np.ndarray:
+        """World poses (steps, shapes + 1, 4, 4) of the robot's shapes and the held object (``held_T``
+        (steps, 4, 4), or None: the identity)."""
+        T = np.empty((len(links), self._n + 1, 4, 4))
+        T[:, :self._first] = self._base_T
+        np.matmul(links[:, self._link_of], self._local, out=T[:, self._first:self._n])
+        T[:, self._n] = np.eye(4) if held_T is None else held_T
         return T
 
     def _mode(self, held, grip, support) -> tuple:
         """``(skip, grip pairs, measured)`` masks (movers, parts) of a situation, made once."""
         key = (held, grip, support)
         if key not in self._modes:
-            n = len(self._movers) - 1
+            n = self._n
             skip = np.zeros((n + 1, len(self._body)), dtype=bool)
             skip[np.ix_(self._group == 0, self._table)] = True  # the base stands on the table
             if held is None:
@@ -293,7 +319,7 @@ class ClearanceMonitor:
 
     def measure(self, link_poses, object_poses: dict, held: str | None = None, grip: str | None = None,
                 support: bool = False) -> Measure:
-        """The clearances of one control step.
+        """The clearances of one control step (:meth:`measure_steps` of one step).
 
         Parameters
         ----------
@@ -309,123 +335,215 @@ class ClearanceMonitor:
         support : bool
             the held object is being set on (or lifted off) the table: that pair is left out.
         """
-        n_static, movers, parts_T = self._n_static, self._movers, self._parts_T
-        n = len(movers) - 1
-        if self.objects:
-            parts_T[n_static:] = [object_poses[o] for o in self.objects]
-        np.matmul(np.asarray(link_poses, float)[self._link_of], self._local, out=self._moving_T)
-        if held != self._held:  # another object in the gripper: its old distances are void
-            self._rel[n], self._val[n] = np.nan, np.nan
-            self._held = held
-            self._reach_one[n, 0] = float(np.linalg.norm(self._sizes[held]) / 2) if held else 0.0
-            self._bounds = None
-            self._pairs.clear()
-        skip, gripping, measured = self._mode(held, grip, support and held is not None)
-        if held is not None:
-            movers[n] = object_poses[held]
-        if self._exact:
-            D = self._exact_distances(measured, n)
-        else:
-            D = self._sphere_bounds(n)
-            mode = (held, grip, support and held is not None)
-            threshold = self._thresholds.get(mode)
-            if threshold is None:  # pairs below it are computed exactly (module docstring); none where skipped
-                threshold = np.maximum(np.maximum(self._run_group[self._group][:, None],
-                                                  self._run_body[self._body][None]), CUTOFF)
-                threshold[gripping] = CUTOFF
-                threshold[skip] = -np.inf
-                self._thresholds[mode] = threshold
-            flat = np.flatnonzero(D < threshold)
-            if len(flat):
-                self._refine(D, flat, threshold.take(flat), n)
-        D[skip] = np.inf
-        penetration = max(0.0, -float(D[:n].min()))
-        grip_d = float(D[gripping].min()) if grip is not None else np.inf
-        if grip is not None:
-            D[gripping] = np.inf
-        by_group = np.minimum.reduceat(D.min(axis=1), self._group_starts)
-        by_body = np.minimum.reduceat(D.min(axis=0), self._body_starts)
-        if (by_group < self._run_group).any() or (by_body < self._run_body).any():
-            np.minimum(self._run_group, by_group, out=self._run_group)
-            np.minimum(self._run_body, by_body, out=self._run_body)
-            self._thresholds.clear()
-        self.max_penetration = max(self.max_penetration, penetration)
-        return Measure(by_body, by_group, penetration, grip_d)
+        objects = np.array([object_poses[o] for o in self.objects], dtype=float).reshape(1, -1, 4, 4)
+        return self.measure_steps(np.asarray(link_poses, float)[None], objects, [held], [grip], [support])[0]
 
-    def _exact_distances(self, measured, n) -> np.ndarray:
-        """The reference: fcl's signed distance of every measured pair now (+inf elsewhere)."""
-        D = np.full(measured.shape, np.inf)
-        movers, parts_T, held_shape = self._movers, self._parts_T, self._held_shapes.get(self._held)
-        for m, j in zip(*np.nonzero(measured)):
-            a = self._robot.place(m, movers[m]) if m < n else held_shape.place(0, movers[m])
-            b = self._parts.place(j, parts_T[j]) if j >= self._n_static else self._parts.objects[j]
-            result = fcl.DistanceResult()
-            fcl.distance(a, b, _REQUEST, result)
-            D[m, j] = result.min_distance
+    def measure_steps(self, link_poses, object_poses, held, grip, support) -> Measures:
+        """The clearances of N control steps in order: ``link_poses`` (N, len(links), 4, 4), ``object_poses``
+        (N, len(objects), 4, 4) in the order of :attr:`objects`; ``held``, ``grip``, ``support``
+        (N each) as in :meth:`measure`, step by step."""
+        links, objects = np.asarray(link_poses, float), np.asarray(object_poses, float)
+        N = len(links)
+        by_body, by_group = np.empty((N, len(self.bodies))), np.empty((N, len(self.groups)))
+        penetration, grip_d = np.empty(N), np.empty(N)
+        modes = [(h, g, bool(s) and h is not None) for h, g, s in zip(held, grip, support)]
+        k = 0
+        while k < N:
+            end = k + 1
+            while end < N and modes[end] == modes[k]:
+                end += 1
+            out = self._segment(links[k:end], objects[k:end], *modes[k])
+            by_body[k:end], by_group[k:end], penetration[k:end], grip_d[k:end] = out
+            k = end
+        return Measures(by_body, by_group, penetration, grip_d)
+
+    def _segment(self, links, objects, held, grip, support) -> tuple:
+        """:meth:`measure_steps` of steps in one situation."""
+        n, N = self._n, len(links)
+        if held != self._held:  # another object in the gripper: its old distances are void
+            rows = slice(n * self._n_parts, (n + 1) * self._n_parts)
+            self._last[rows], self._path[rows], self._rel[rows] = np.nan, np.inf, np.nan
+            self._found[rows], self._found_rel[rows] = np.nan, np.nan
+            self._held = held
+            self._reach[n] = float(np.linalg.norm(self._sizes[held]) / 2) if held else 0.0
+        movers = self._movers(links, objects[:, self.objects.index(held)] if held is not None else None)
+        parts_T = np.empty((N, self._n_parts, 4, 4))
+        parts_T[:, :self._n_static] = self._static_T
+        parts_T[:, self._n_static:] = objects
+        skip, gripping, measured = self._mode(held, grip, support)
+        if self._exact:
+            D = self._exact_distances(movers, parts_T, measured)
+        else:
+            D = self._bounds(movers, parts_T, held)
+            fixed = (slice(None), slice(0, self._first), slice(0, self._n_static))
+            D[fixed] = self._fixed   # the base against the fixed bodies: the same at every step
+            near = (D < CUTOFF) & measured
+            near[fixed] = False
+            known = self._resolve(D, *np.nonzero(near), movers, parts_T)
+            known[fixed] = True
+            self._search(D, known, measured & ~gripping, movers, parts_T)
+        D[:, skip] = np.inf
+        penetration = np.maximum(0.0, -D[:, :n].min(axis=(1, 2)))
+        grip_d = D[:, gripping].min(axis=1) if grip is not None else np.full(N, np.inf)
+        if grip is not None:
+            D[:, gripping] = np.inf
+        by_group = np.minimum.reduceat(D.min(axis=2), self._group_starts, axis=1)
+        by_body = np.minimum.reduceat(D.min(axis=1), self._body_starts, axis=1)
+        np.minimum(self._run_group, by_group.min(axis=0), out=self._run_group)
+        np.minimum(self._run_body, by_body.min(axis=0), out=self._run_body)
+        self.max_penetration = max(self.max_penetration, float(penetration.max()))
+        return by_body, by_group, penetration, grip_d
+
+    def _distance(self, m, j, movers, parts_T) -> float:
+        """fcl's signed distance of mover ``m`` at ``movers`` (4, 4) to part ``j`` at ``parts_T`` (4, 4)."""
+        a = self._robot.place(m, movers) if m < self._n else self._held_shapes[self._held].place(0, movers)
+        b = self._parts.place(j, parts_T) if j >= self._n_static else self._parts.objects[j]
+        result = fcl.DistanceResult()
+        fcl.distance(a, b, _REQUEST, result)
+        return result.min_distance
+
+    def _exact_distances(self, movers, parts_T, measured) -> np.ndarray:
+        """The reference: fcl's signed distance of every measured pair at every step (+inf elsewhere)."""
+        D = np.full((len(movers),) + measured.shape, np.inf)
+        for k in range(len(movers)):
+            for m, j in zip(*np.nonzero(measured)):
+                D[k, m, j] = self._distance(m, j, movers[k, m], parts_T[k, j])
         return D
 
-    def _sphere_bounds(self, n) -> np.ndarray:
-        """Lower bounds (movers, parts) from the covering spheres: computed anew when any shape
-        has moved by :data:`REFRESH` since the last time, else the last ones less how far
-        each mover and each part has moved since (the Hausdorff distance of its shape)."""
-        movers, parts_T = self._movers, self._parts_T
-        if self._bounds is not None:
-            s = _shift(self._poses, self._at, self._reach_one)
-            shift = s[:n + 1, None] + s[n + 1:]   # its largest: the largest mover's shift and part's
-            if shift.max() <= REFRESH:
-                return self._bounds - shift
-        if self._held is None:
-            bounds = np.empty((n + 1, len(parts_T)))
-            bounds[:n] = self._covers[None].bounds(movers[:n], parts_T, self._half, self._round)
-            bounds[n] = np.inf
-        else:
-            bounds = self._covers[self._held].bounds(movers, parts_T, self._half, self._round)
-        self._bounds, self._at = bounds, self._poses.copy()
-        return bounds.copy()
+    def _bounds(self, movers, parts_T, held) -> np.ndarray:
+        """Lower bounds (steps, movers, parts): the covering spheres' at an *anchor* step, first the
+        first step and again once any shape's path since the last anchor exceeds :data:`REFRESH`;
+        at the steps between, the anchor's less how far each mover and each part has moved since."""
+        N, n, s0 = len(movers), self._n, self._n_static
+        step = np.zeros(N)
+        if N > 1:
+            step[1:] = np.maximum(_shift(movers[1:], movers[:-1], self._reach, self._weight).max(axis=1),
+                                  _shift(parts_T[1:, s0:], parts_T[:-1, s0:], self._object_reach).max(axis=1,
+                                                                                                     initial=0.0))
+        anchors, path = [0], 0.0
+        for k, moved in enumerate(step.tolist()):
+            path += moved
+            if path > REFRESH:
+                anchors.append(k)
+                path = 0.0
+        B = np.empty((len(anchors), n + 1, self._n_parts))
+        B[:, :n] = self._cover.bounds(movers[anchors, :n], parts_T[anchors], self._half, self._round)
+        B[:, n] = np.inf if held is None else \
+            self._object_covers[held].bounds(movers[anchors, n:], parts_T[anchors], self._half, self._round)[:, 0]
+        if len(anchors) == N:
+            return B
+        of = np.searchsorted(anchors, np.arange(N), side="right") - 1
+        at = np.asarray(anchors)[of]
+        D = B[of]
+        D -= _shift(movers, movers[at], self._reach, self._weight)[:, :, None]
+        D[:, :, s0:] -= _shift(parts_T[:, s0:], parts_T[at, s0:], self._object_reach)[:, None, :]
+        return D
 
-    def _refine(self, D, flat, threshold, n) -> None:
-        """Exact distances where the bounds in ``D`` of the pairs ``flat`` (flat indices into
-        ``D``) are below ``threshold``.
+    def _resolve(self, D, ks, ms, js, movers, parts_T) -> np.ndarray:
+        """Exact distances (or tighter bounds, class docstring) into ``D`` for the entries ``(ks, ms,
+        js)`` (step, mover, part) whose bound is below ``CUTOFF``; a mask of the entries now exact."""
+        known = np.zeros(D.shape, dtype=bool)
+        if not len(ks):
+            return known
+        pair = ms * self._n_parts + js
+        order = np.lexsort((ks, pair))   # each pair's entries one after the other, in time
+        ks, ms, js, pair = ks[order], ms[order], js[order], pair[order]
+        rel = self._relative(ks, ms, js, movers, parts_T)
+        first, last = np.r_[True, pair[1:] != pair[:-1]], np.r_[pair[1:] != pair[:-1], True]
+        prev = np.empty_like(rel)
+        prev[1:] = rel[:-1]
+        prev[first] = self._rel[pair[first]]
+        moved = self._moved(rel, prev, ms)
+        moved[np.isnan(moved)] = np.inf   # never seen
+        values, exact = D[ks, ms, js].tolist(), np.ones(len(ks), dtype=bool)
+        last_of, moved_of = self._last, self._path
+        for i, (k, m, j, p, step) in enumerate(zip(ks.tolist(), ms.tolist(), js.tolist(), pair.tolist(),
+                                                   moved.tolist())):
+            total = moved_of[p] + step
+            if total < REUSE:
+                values[i] = last_of[p]
+            elif last_of[p] - total >= CUTOFF:   # (False for NaN: never computed)
+                values[i], exact[i] = max(values[i], last_of[p] - total), False
+            else:
+                values[i] = last_of[p] = self._found[p] = self._distance(m, j, movers[k, m], parts_T[k, j])
+                self._found_rel[p] = rel[i]
+                total = 0.0
+            moved_of[p] = total
+        self._rel[pair[last]] = rel[last]
+        D[ks, ms, js] = values
+        known[ks[exact], ms[exact], js[exact]] = True
+        return known
 
-        A pair computed before has moved, relative to each other, by at most ``shift`` (the
-        Hausdorff distance of the mover's shape between then and now): below :data:`REUSE`
-        its last distance is kept; if its last distance less ``shift`` is still at or above
-        the threshold, that is the pair's (tighter) bound; otherwise fcl computes it.
-        """
-        key = flat.tobytes()
-        pairs = self._pairs.get(key)
-        if pairs is None:
-            ms, js = np.divmod(flat, self._n_parts)
-            pairs = self._pairs[key] = ms, js, self._weight[ms], self._reach_one[ms]
-        ms, js, weight, reach_one = pairs
-        movers, parts_T = self._movers, self._parts_T
-        A, B = movers[ms, :3], parts_T[js, :3]
+    def _relative(self, ks, ms, js, movers, parts_T) -> np.ndarray:
+        """The poses (entries, 3, 4) of the movers ``ms`` in the frames of the parts ``js`` at steps ``ks``."""
+        A, B = movers[ks, ms, :3], parts_T[ks, js, :3]
         A[:, :, 3] -= B[:, :, 3]
-        rel = np.matmul(B[:, :, :3].transpose(0, 2, 1), A).reshape(-1, 12)  # the mover in the part's frame
-        rel *= weight
-        rels = self._rel.reshape(-1, 12)
-        change = rel - rels[flat]
-        change *= change
-        shift = np.einsum("ij,ij->i", np.sqrt(change @ _ROTATION_TRANSLATION), reach_one)  # |dR|_F reach + |dt|
-        last = self._val.take(flat)
-        keep = shift < REUSE
-        bound = last - shift
-        exact = keep | (bound >= threshold)
-        need = np.flatnonzero(~exact)  # NaN (never computed) is needed
-        if len(need):
-            distance, Result, held_shape, n_static = fcl.distance, fcl.DistanceResult, \
-                self._held_shapes.get(self._held), self._n_static
-            for i, m, j in zip(need.tolist(), ms[need].tolist(), js[need].tolist()):
-                a = self._robot.place(m, movers[m]) if m < n else held_shape.place(0, movers[m])
-                b = self._parts.place(j, parts_T[j]) if j >= n_static else self._parts.objects[j]
-                result = Result()
-                distance(a, b, _REQUEST, result)
-                last[i] = result.min_distance
-            done = flat[need]
-            self._val.put(done, last[need])
-            rels[done] = rel[need]
-            keep[need] = True
-        D.put(flat, np.where(keep, last, np.maximum(D.take(flat), bound)))
+        return np.matmul(B[:, :, :3].transpose(0, 2, 1), A)
+
+    def _moved(self, rel, rel0, ms) -> np.ndarray:
+        """How far (m) the movers ``ms`` moved relative to their parts from ``rel0`` to ``rel`` (entries,
+        3, 4), at most (as :func:`_shift`); NaN where ``rel0`` is NaN (never seen)."""
+        d = rel - rel0
+        d *= d
+        return np.sqrt((d[..., :3].sum(axis=-2) * self._weight[ms]).sum(axis=-1)) * self._reach[ms] \
+            + np.sqrt(d[..., 3].sum(axis=-1))
+
+    def _search(self, D, known, eligible, movers, parts_T) -> None:
+        """Exact distances into ``D`` until the run minima per link group and per body are exact
+        (module docstring): for each, the entries not ``known`` exactly whose bound is below its
+        smallest distance so far, smallest first, until the next bound is not below it
+        (``eligible`` (movers, parts): the measured pairs that are not grip pairs). A pair's
+        last exact distance less how far it has moved since is a bound too; below
+        :data:`REUSE` of motion, it is the distance."""
+        exact = np.where(known & eligible, D, np.inf)
+        best = (np.minimum(self._run_group, np.minimum.reduceat(exact.min(axis=(0, 2)), self._group_starts)),
+                np.minimum(self._run_body, np.minimum.reduceat(exact.min(axis=(0, 1)), self._body_starts)))
+        open_ = eligible & ~known
+        owners, P = (self._group, self._body), self._n_parts
+        for axis in (0, 1):
+            for c in range(len(best[axis])):
+                rows = np.flatnonzero(owners[axis] == c)
+                sub, free = (D[:, rows], open_[:, rows]) if axis == 0 else (D[:, :, rows], open_[:, :, rows])
+                ks, a, b = np.nonzero(free & (sub < best[axis][c]))
+                if not len(ks):
+                    continue
+                ms, js = (rows[a], b) if axis == 0 else (a, rows[b])
+                bound, pair = sub[ks, a, b], ms * P + js
+                order = np.lexsort((ks, pair))   # each pair's entries together, in time
+                ks, ms, js, bound, pair = ks[order], ms[order], js[order], bound[order], pair[order]
+                rel = self._relative(ks, ms, js, movers, parts_T)
+                last = self._found[pair]
+                moved = self._moved(rel, self._found_rel[pair], ms)
+                tight, same = np.fmax(bound, last - moved), moved < REUSE   # (False for NaN: never computed)
+                while True:
+                    if same.any():   # the pair has not moved since its last exact distance: that is it
+                        self._settle(D, known, best, ks[same], ms[same], js[same], last[same])
+                        tight[same], same[:] = np.inf, False
+                    alive = np.flatnonzero(tight < best[axis][c])
+                    if not len(alive):
+                        break
+                    i = alive[np.argmin(tight[alive])]
+                    k, m, j, p = int(ks[i]), int(ms[i]), int(js[i]), int(pair[i])
+                    value = self._distance(m, j, movers[k, m], parts_T[k, j])
+                    self._found[p], self._found_rel[p] = value, rel[i]
+                    self._settle(D, known, best, ks[i:i + 1], ms[i:i + 1], js[i:i + 1], np.array([value]))
+                    lo, hi = np.searchsorted(pair, p), np.searchsorted(pair, p, side="right")
+                    lo, hi = lo + np.searchsorted(ks[lo:hi], (k - COHERENCE, k + COHERENCE + 1))
+                    mine = np.arange(lo, hi)   # its entries within COHERENCE steps
+                    moved = self._moved(rel[mine], rel[i], ms[mine])
+                    tight[mine] = np.maximum(tight[mine], value - moved)
+                    tight[i] = np.inf
+                    now = mine[moved < REUSE]
+                    same[now], last[now] = True, value
+                    same[i] = False
+                D[ks, ms, js] = np.where(known[ks, ms, js], D[ks, ms, js], np.maximum(bound, np.where(
+                    np.isfinite(tight), tight, bound)))
+
+    def _settle(self, D, known, best, ks, ms, js, values) -> None:
+        """Exact distances ``values`` of the entries ``(ks, ms, js)``: into ``D``, and the minima ``best``."""
+        D[ks, ms, js], known[ks, ms, js] = values, True
+        np.minimum.at(best[0], self._group[ms], values)
+        np.minimum.at(best[1], self._body[js], values)
 
     def overlaps(self, name: str, T, link_poses, object_poses: dict, ignore=()) -> list:
         """Where object ``name``'s box at pose ``T`` would be inside another body or a robot link:
@@ -434,9 +552,7 @@ class ClearanceMonitor:
         box = _Shapes(["box"], [self._sizes[name]])
         a = box.place(0, np.asarray(T, float))
         robot_T = self.robot_poses(link_poses)
-        parts_T = self._parts_T.copy()
-        if self.objects:
-            parts_T[self._n_static:] = [object_poses[o] for o in self.objects]
+        parts_T = np.concatenate([self._static_T, np.array([object_poses[o] for o in self.objects]).reshape(-1, 4, 4)])
         candidates = [(self.bodies[b], self._parts, j, parts_T[j]) for j, b in enumerate(self._body)
                       if self.bodies[b] != name and self.bodies[b] not in ignore]
         candidates += [(f"the robot's {self.groups[g].replace('_', ' ')}", self._robot, m, robot_T[m])

@@ -137,6 +137,9 @@ class Executor:
         self._goal_key, self._goal = None, None
         self._object_index = {name: i for i, name in enumerate(world.bodies)}
         self._locate = Locator(scene)
+        if tuple(world.bodies) != self.monitor.objects:
+            raise ValueError("Executor: the world's objects and the monitor's must come in one order")
+        self._measuring = []   # the monitor's inputs of the control steps not measured yet (_measure)
         world.set_arm(self.q)
         world.set_fingers(self.fingers)
         self._read_objects()
@@ -155,7 +158,7 @@ class Executor:
         states = np.array(states, dtype=float)
         T = pose_matrices(states[:, :3], states[:, 3:])
         k = len(self._body_ids)
-        self.states = states[:k]
+        self.states, self._objects_T = states[:k], T[:k]
         self.poses = dict(zip(self.world.bodies, T[:k]))
         return T[k:]
 
@@ -211,13 +214,21 @@ class Executor:
             self._carry(*self._hand_state)
         links = self._read_objects(states)
         self._notice(by)
-        measure = self.monitor.measure(links, self.poses, held=self.held, grip=self.grip,
-                                       support=support and self.held is not None)
+        self._measuring.append((links, self._objects_T, self.held, self.grip, support and self.held is not None))
         self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, self._hand_state[0], self.fingers,
-                          index, measure, self.states)
+                          index, None, self.states)
         if self.frame_every and self.k % self.frame_every == 0:
             self.recorder.frame(self._banner())
         self.k += 1
+
+    def _measure(self) -> None:
+        """Hand the clearance monitor the control steps logged since the last call, all at once
+        (:meth:`~labkit.sim.clearance.ClearanceMonitor.measure_steps`), and log its measures."""
+        if not self._measuring:
+            return
+        links, objects, held, grip, support = zip(*self._measuring)
+        self._measuring = []
+        self.recorder.measured(self.monitor.measure_steps(np.array(links), np.array(objects), held, grip, support))
 
     def _banner(self) -> str | None:
         """The caption of a frame within :data:`BANNER_SECONDS` after a replan (the GIF marks each)."""
@@ -453,6 +464,8 @@ class Executor:
             if step.action == PLACE and self.held is None:   # stopped lifting off the placed object
                 self._placed(record, target)
             raise
+        finally:
+            self._measure()
         if step.action == GRASP:  # the deepest any link went into any body, closing and lifting
             record.grasp["max_penetration_m"] = self.recorder.deepest(step.index)
         if step.action == PLACE:
@@ -510,6 +523,7 @@ class Executor:
                              f"no plan from the observed state: {found.reason}")
                     break
                 queue = list(found.plan.steps[1:])
+        self._measure()
         self.completed = error is None
         if self.frame_every:  # the final state closes the film
             self.recorder.frame(self._banner())

@@ -123,20 +123,31 @@ class Recorder:
         self.closeups = []
 
     def add(self, t: float, q, qd, ee, fingers, step: int, measure, poses) -> None:
-        """One control step's row: ``measure`` a :class:`~labkit.sim.clearance.Measure`,
-        ``poses`` (objects, 7) positions and quaternions (values are copied)."""
+        """One control step's row: ``measure`` a :class:`~labkit.sim.clearance.Measure` (or None:
+        given later, by :meth:`measured`), ``poses`` (objects, 7) positions and quaternions (values
+        are copied)."""
         if self.n == len(self._data):
             self._data = np.concatenate([self._data, np.empty_like(self._data)])
         row, c = self._data[self.n], self._columns
-        row[0], row[c["step"][0]], row[c["penetration"][0]], row[c["grip"][0]] = t, step, measure.penetration, \
-            measure.grip
-        for key, value in (("q", q), ("qd", qd), ("ee", ee), ("fingers", fingers), ("clearance", measure.by_body),
-                           ("link_clearance", measure.by_group)):
+        row[0], row[c["step"][0]] = t, step
+        for key, value in (("q", q), ("qd", qd), ("ee", ee), ("fingers", fingers)):
             a, b = c[key]
             row[a:b] = value
         a = c["objects"][0]
         row[a:] = np.asarray(poses, dtype=float).reshape(-1)[self._pose_columns]
         self.n += 1
+        if measure is not None:
+            self.measured([measure])
+
+    def measured(self, measures) -> None:
+        """The clearances of the last ``len(measures)`` rows: :class:`~labkit.sim.clearance.Measure`
+        s, or the :class:`~labkit.sim.clearance.Measures` of those steps."""
+        rows = self._data[self.n - len(measures):self.n]
+        for key, field_ in (("clearance", "by_body"), ("link_clearance", "by_group"), ("penetration", "penetration"),
+                            ("grip", "grip")):
+            a, b = self._columns[key]
+            values = getattr(measures, field_) if hasattr(measures, field_) else [getattr(m, field_) for m in measures]
+            rows[:, a:b] = np.reshape(values, (len(rows), b - a))
 
     def column(self, key: str) -> np.ndarray:
         """The rows so far of one of :data:`KEYS` (steps, width), a view."""

@@ -47,18 +47,19 @@ BEFORE = {
 
 
 def _monitor_inputs(scene, task):
-    """Run ``task``: every control step's arguments of the clearance monitor, the log and the plan."""
+    """Run ``task``: the clearance monitor's inputs, batch by batch as the executor handed them over
+    (``(links, object poses, held, grip, support)``, N steps each), the log and the plan."""
     plan = plan_task(scene, task).plan
     world = build_world(scene)
     try:
         executor = Executor(world, Params())
-        calls, measure = [], executor.monitor.measure
+        calls, measure = [], executor.monitor.measure_steps
 
-        def recording(links, poses, held=None, grip=None, support=False):
-            calls.append((np.array(links), {k: T.copy() for k, T in poses.items()}, held, grip, support))
-            return measure(links, poses, held=held, grip=grip, support=support)
+        def recording(links, objects, held, grip, support):
+            calls.append((np.array(links), np.array(objects), list(held), list(grip), list(support)))
+            return measure(links, objects, held, grip, support)
 
-        executor.monitor.measure = recording
+        executor.monitor.measure_steps = recording
         ex = executor.execute(plan)
     finally:
         world.close()
@@ -73,11 +74,10 @@ FCL_ERROR = 3e-3
 
 
 def _replay(scene, calls, exact: bool):
-    """A fresh monitor (fast or exact) fed the recorded calls: its measures and run minima."""
+    """A fresh monitor (fast or exact) fed the recorded batches: its measures, step by step, and run minima."""
     monitor = ClearanceMonitor(static_parts(scene), {o.name: o.size for o in scene.objects},
                                base=scene.robot.pose(), exact=exact)
-    measures = [monitor.measure(links, poses, held=held, grip=grip, support=support)
-                for links, poses, held, grip, support in calls]
+    measures = [m for batch in calls for m in monitor.measure_steps(*batch)]
     return measures, monitor.minima(), monitor.max_penetration
 
 
@@ -86,7 +86,8 @@ def meat_run():
     """Every monitor call of a whole run of ``E meat@heat`` (a grasp, the lift, the carry, the place)."""
     scene = load_scene()
     calls, ex, plan = _monitor_inputs(scene, "E meat@heat")
-    assert any(c[2] for c in calls) and any(not c[2] for c in calls) and len(calls) > 1000
+    held = [h for batch in calls for h in batch[2]]
+    assert any(held) and not all(held) and len(held) > 1000 and len(calls) > 3
     return scene, calls, _replay(scene, calls, exact=True)
 
 
