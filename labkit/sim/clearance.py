@@ -15,17 +15,20 @@ object is the point of the step, going into it is not.
 Speed: the monitor measures many control steps at once (:meth:`ClearanceMonitor.measure_steps`;
 the executor hands it each plan step's poses when the step ends). Every pair first gets a
 lower bound: from the spheres covering its two shapes (:func:`covering_spheres`) at the
-last step where they were computed (every :data:`REFRESH` of motion), less how far the
-shapes have moved since. fcl computes a pair at a step only when that bound is below
-:data:`CUTOFF`; and, to find the run minima, the pairs whose bound is below the smallest
-distance seen so far for their link group or body, smallest bound first, until none is
-(branch and bound). So, per step, every value below ``CUTOFF`` is exact (above it, a
-lower bound that is itself above ``CUTOFF``), every penetration is exact, and the run
-minima per link group and per body (:meth:`ClearanceMonitor.minima`) are exact.
+last step where they were computed (anew after every :data:`REFRESH` of motion), less how
+far the shapes have moved since (exact for the base against the fixed bodies: they never
+move). fcl computes a pair at a step only when that bound is below :data:`CUTOFF` or below
+the smallest distance seen so far for the pair's link group or body; a pair's last exact
+distance, less how far the pair has moved relative to each other since, is a bound too.
+So, per step, every value below ``CUTOFF`` is exact (above it, a lower bound that is
+itself above ``CUTOFF``), every penetration is exact, and the run minima per link group
+and per body (:meth:`ClearanceMonitor.minima`) are exact: a pair whose bound exceeds the
+minimum so far cannot lower it.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from math import sqrt
 
 import fcl
 import numpy as np
@@ -50,8 +53,6 @@ GRIP_GROUPS = ("hand", "fingers")
 BASE_LINK = "jaco_link_0"
 #: Distances below this (m) are computed exactly at every step.
 CUTOFF = 0.05
-#: Steps either side of a pair's exact distance whose bounds it tightens (fewer: less work, more fcl calls).
-COHERENCE = 25
 #: The covering spheres' bounds are computed anew once a shape has moved along a path this long (m).
 REFRESH = 0.01
 #: A pair's last exact distance is reused while its relative pose moves by less than this
@@ -73,10 +74,26 @@ def fcl_geometry(kind: str, size) -> fcl.CollisionGeometry:
 _REQUEST = fcl.DistanceRequest(enable_signed_distance=True)
 
 
-def _transform(T) -> fcl.Transform:
-    T = np.asarray(T, dtype=float)
-    return fcl.Transform(T[:3, :3], T[:3, 3])
+def quaternion(R) -> np.ndarray:
+    """The unit quaternion (w, x, y, z) of a rotation matrix (Shepperd: from its largest component).
 
+    >>> quaternion([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).round(6).tolist()
+    [0.707107, 0.0, 0.0, 0.707107]
+    """
+    (a, b, c), (d, e, f), (g, h, i) = np.asarray(R, dtype=float).tolist()
+    if a + e + i > 0.0:
+        s = 2.0 * sqrt(1.0 + a + e + i)
+        q = (s / 4, (h - f) / s, (c - g) / s, (d - b) / s)
+    elif a > e and a > i:
+        s = 2.0 * sqrt(1.0 + a - e - i)
+        q = ((h - f) / s, s / 4, (b + d) / s, (c + g) / s)
+    elif e > i:
+        s = 2.0 * sqrt(1.0 + e - a - i)
+        q = ((c - g) / s, (b + d) / s, s / 4, (f + h) / s)
+    else:
+        s = 2.0 * sqrt(1.0 + i - a - e)
+        q = ((d - b) / s, (c + g) / s, (f + h) / s, s / 4)
+    return np.array(q)
 
 
 def _shift(T, T0, reach, weight=None) -> np.ndarray:
@@ -128,8 +145,9 @@ class _Shapes:
     def place(self, i: int, T) -> fcl.CollisionObject:
         """Shape ``i`` moved to pose ``T`` (skipped when it is already there)."""
         key = T.tobytes()
-        if self.placed[i] != key:
-            self.objects[i].setTransform(_transform(T))
+        if self.placed[i] != key:   # (fcl sets a quaternion twice as fast as a matrix)
+            self.objects[i].setQuatRotation(quaternion(T[:3, :3]))
+            self.objects[i].setTranslation(T[:3, 3])
             self.placed[i] = key
         return self.objects[i]
 
@@ -212,10 +230,10 @@ class ClearanceMonitor:
     groups, bodies : tuple of str
         the names of :attr:`Measure.by_group` and :attr:`Measure.by_body`.
 
-    A pair below ``CUTOFF`` is computed again only when it may have changed: while the sum
-    of its relative pose's changes since its last exact distance (the Hausdorff distance of
-    the mover's shape, step to step) stays below :data:`REUSE`, that distance is kept; while
-    that distance less the sum stays at or above ``CUTOFF``, the difference is its bound.
+    A pair is computed again only when it may have changed: while the sum of its relative
+    pose's changes since its last exact distance (the Hausdorff distance of the mover's
+    shape, step to step) stays below :data:`REUSE`, that distance is kept; while that
+    distance less the sum stays at or above the pair's threshold, the difference is its bound.
     """
 
     def __init__(self, parts, objects: dict, base=np.eye(4), exact: bool = False):
@@ -270,8 +288,6 @@ class ClearanceMonitor:
         pairs = (n + 1) * self._n_parts
         self._last, self._path = np.full(pairs, np.nan), np.full(pairs, np.inf)
         self._rel = np.full((pairs, 3, 4), np.nan)
-        # each pair's last exact distance computed anywhere and its relative pose then
-        self._found, self._found_rel = np.full(pairs, np.nan), np.full((pairs, 3, 4), np.nan)
         self._run_group = np.full(len(self.groups), np.inf)
         self._run_body = np.full(len(self.bodies), np.inf)
         self._exact = bool(exact)
@@ -363,7 +379,6 @@ class ClearanceMonitor:
         if held != self._held:  # another object in the gripper: its old distances are void
             rows = slice(n * self._n_parts, (n + 1) * self._n_parts)
             self._last[rows], self._path[rows], self._rel[rows] = np.nan, np.inf, np.nan
-            self._found[rows], self._found_rel[rows] = np.nan, np.nan
             self._held = held
             self._reach[n] = float(np.linalg.norm(self._sizes[held]) / 2) if held else 0.0
         movers = self._movers(links, objects[:, self.objects.index(held)] if held is not None else None)
@@ -377,11 +392,9 @@ class ClearanceMonitor:
             D = self._bounds(movers, parts_T, held)
             fixed = (slice(None), slice(0, self._first), slice(0, self._n_static))
             D[fixed] = self._fixed   # the base against the fixed bodies: the same at every step
-            near = (D < CUTOFF) & measured
-            near[fixed] = False
-            known = self._resolve(D, *np.nonzero(near), movers, parts_T)
-            known[fixed] = True
-            self._search(D, known, measured & ~gripping, movers, parts_T)
+            measured = measured.copy()
+            measured[fixed[1:]] = False
+            self._refine(D, measured, gripping, movers, parts_T)
         D[:, skip] = np.inf
         penetration = np.maximum(0.0, -D[:, :n].min(axis=(1, 2)))
         grip_d = D[:, gripping].min(axis=1) if grip is not None else np.full(N, np.inf)
@@ -439,40 +452,62 @@ class ClearanceMonitor:
         D[:, :, s0:] -= _shift(parts_T[:, s0:], parts_T[at, s0:], self._object_reach)[:, None, :]
         return D
 
-    def _resolve(self, D, ks, ms, js, movers, parts_T) -> np.ndarray:
-        """Exact distances (or tighter bounds, class docstring) into ``D`` for the entries ``(ks, ms,
-        js)`` (step, mover, part) whose bound is below ``CUTOFF``; a mask of the entries now exact."""
-        known = np.zeros(D.shape, dtype=bool)
+    def _refine(self, D, measured, gripping, movers, parts_T) -> None:
+        """Exact distances into ``D`` (steps, movers, parts) wherever its bound is below the entry's
+        threshold: ``CUTOFF``, and for a pair that is not a grip pair also the smallest distance
+        so far of its link group and of its body (the first time, that of the entry with the
+        smallest bound). Each pair's entries are taken in time: while its relative pose has
+        moved, summed step by step, by less than :data:`REUSE` since its last exact distance,
+        that distance is kept; while that distance less the sum is at or above the threshold,
+        the difference is its bound; otherwise fcl computes it."""
+        group, body, P = self._group, self._body, self._n_parts
+        minima = measured & ~gripping
+        best_g, best_b = self._run_group, self._run_body
+        for owner, best, axis in ((group, best_g, 0), (body, best_b, 1)):
+            for c in np.flatnonzero(np.isinf(best)):   # nothing measured yet: the smallest bound's distance
+                rows = owner == c
+                mask = minima & (rows[:, None] if axis == 0 else rows[None, :])
+                if mask.any():
+                    k, m, j = np.unravel_index(np.argmin(np.where(mask, D, np.inf)), D.shape)
+                    value = D[k, m, j] = self._distance(m, j, movers[k, m], parts_T[k, j])
+                    best_g[group[m]], best_b[body[j]] = min(best_g[group[m]], value), min(best_b[body[j]], value)
+        threshold = np.maximum(np.maximum(best_g[group][:, None], best_b[body][None, :]), CUTOFF)
+        threshold[gripping] = CUTOFF
+        ks, ms, js = np.nonzero((D < threshold) & measured)
         if not len(ks):
-            return known
-        pair = ms * self._n_parts + js
+            return
+        pair = ms * P + js
         order = np.lexsort((ks, pair))   # each pair's entries one after the other, in time
         ks, ms, js, pair = ks[order], ms[order], js[order], pair[order]
         rel = self._relative(ks, ms, js, movers, parts_T)
-        first, last = np.r_[True, pair[1:] != pair[:-1]], np.r_[pair[1:] != pair[:-1], True]
+        first, end = np.r_[True, pair[1:] != pair[:-1]], np.r_[pair[1:] != pair[:-1], True]
         prev = np.empty_like(rel)
         prev[1:] = rel[:-1]
         prev[first] = self._rel[pair[first]]
         moved = self._moved(rel, prev, ms)
         moved[np.isnan(moved)] = np.inf   # never seen
-        values, exact = D[ks, ms, js].tolist(), np.ones(len(ks), dtype=bool)
-        last_of, moved_of = self._last, self._path
+        values, last_of, path_of = D[ks, ms, js].tolist(), self._last, self._path
+        grips, g_of, b_of = gripping[ms, js].tolist(), group[ms].tolist(), body[js].tolist()
+        bg, bb = best_g.tolist(), best_b.tolist()
         for i, (k, m, j, p, step) in enumerate(zip(ks.tolist(), ms.tolist(), js.tolist(), pair.tolist(),
                                                    moved.tolist())):
-            total = moved_of[p] + step
-            if total < REUSE:
-                values[i] = last_of[p]
-            elif last_of[p] - total >= CUTOFF:   # (False for NaN: never computed)
-                values[i], exact[i] = max(values[i], last_of[p] - total), False
+            g, b = g_of[i], b_of[i]
+            limit = CUTOFF if grips[i] else max(CUTOFF, bg[g], bb[b])
+            path, last = path_of[p] + step, last_of[p]
+            if path < REUSE:
+                value = last
+            elif last - path >= limit:   # (False for NaN: never computed)
+                values[i] = max(values[i], last - path)
+                path_of[p] = path
+                continue
             else:
-                values[i] = last_of[p] = self._found[p] = self._distance(m, j, movers[k, m], parts_T[k, j])
-                self._found_rel[p] = rel[i]
-                total = 0.0
-            moved_of[p] = total
-        self._rel[pair[last]] = rel[last]
+                value = last_of[p] = self._distance(m, j, movers[k, m], parts_T[k, j])
+                path = 0.0
+            path_of[p], values[i] = path, value
+            if not grips[i]:
+                bg[g], bb[b] = min(bg[g], value), min(bb[b], value)
+        self._rel[pair[end]] = rel[end]
         D[ks, ms, js] = values
-        known[ks[exact], ms[exact], js[exact]] = True
-        return known
 
     def _relative(self, ks, ms, js, movers, parts_T) -> np.ndarray:
         """The poses (entries, 3, 4) of the movers ``ms`` in the frames of the parts ``js`` at steps ``ks``."""
@@ -487,63 +522,6 @@ class ClearanceMonitor:
         d *= d
         return np.sqrt((d[..., :3].sum(axis=-2) * self._weight[ms]).sum(axis=-1)) * self._reach[ms] \
             + np.sqrt(d[..., 3].sum(axis=-1))
-
-    def _search(self, D, known, eligible, movers, parts_T) -> None:
-        """Exact distances into ``D`` until the run minima per link group and per body are exact
-        (module docstring): for each, the entries not ``known`` exactly whose bound is below its
-        smallest distance so far, smallest first, until the next bound is not below it
-        (``eligible`` (movers, parts): the measured pairs that are not grip pairs). A pair's
-        last exact distance less how far it has moved since is a bound too; below
-        :data:`REUSE` of motion, it is the distance."""
-        exact = np.where(known & eligible, D, np.inf)
-        best = (np.minimum(self._run_group, np.minimum.reduceat(exact.min(axis=(0, 2)), self._group_starts)),
-                np.minimum(self._run_body, np.minimum.reduceat(exact.min(axis=(0, 1)), self._body_starts)))
-        open_ = eligible & ~known
-        owners, P = (self._group, self._body), self._n_parts
-        for axis in (0, 1):
-            for c in range(len(best[axis])):
-                rows = np.flatnonzero(owners[axis] == c)
-                sub, free = (D[:, rows], open_[:, rows]) if axis == 0 else (D[:, :, rows], open_[:, :, rows])
-                ks, a, b = np.nonzero(free & (sub < best[axis][c]))
-                if not len(ks):
-                    continue
-                ms, js = (rows[a], b) if axis == 0 else (a, rows[b])
-                bound, pair = sub[ks, a, b], ms * P + js
-                order = np.lexsort((ks, pair))   # each pair's entries together, in time
-                ks, ms, js, bound, pair = ks[order], ms[order], js[order], bound[order], pair[order]
-                rel = self._relative(ks, ms, js, movers, parts_T)
-                last = self._found[pair]
-                moved = self._moved(rel, self._found_rel[pair], ms)
-                tight, same = np.fmax(bound, last - moved), moved < REUSE   # (False for NaN: never computed)
-                while True:
-                    if same.any():   # the pair has not moved since its last exact distance: that is it
-                        self._settle(D, known, best, ks[same], ms[same], js[same], last[same])
-                        tight[same], same[:] = np.inf, False
-                    alive = np.flatnonzero(tight < best[axis][c])
-                    if not len(alive):
-                        break
-                    i = alive[np.argmin(tight[alive])]
-                    k, m, j, p = int(ks[i]), int(ms[i]), int(js[i]), int(pair[i])
-                    value = self._distance(m, j, movers[k, m], parts_T[k, j])
-                    self._found[p], self._found_rel[p] = value, rel[i]
-                    self._settle(D, known, best, ks[i:i + 1], ms[i:i + 1], js[i:i + 1], np.array([value]))
-                    lo, hi = np.searchsorted(pair, p), np.searchsorted(pair, p, side="right")
-                    lo, hi = lo + np.searchsorted(ks[lo:hi], (k - COHERENCE, k + COHERENCE + 1))
-                    mine = np.arange(lo, hi)   # its entries within COHERENCE steps
-                    moved = self._moved(rel[mine], rel[i], ms[mine])
-                    tight[mine] = np.maximum(tight[mine], value - moved)
-                    tight[i] = np.inf
-                    now = mine[moved < REUSE]
-                    same[now], last[now] = True, value
-                    same[i] = False
-                D[ks, ms, js] = np.where(known[ks, ms, js], D[ks, ms, js], np.maximum(bound, np.where(
-                    np.isfinite(tight), tight, bound)))
-
-    def _settle(self, D, known, best, ks, ms, js, values) -> None:
-        """Exact distances ``values`` of the entries ``(ks, ms, js)``: into ``D``, and the minima ``best``."""
-        D[ks, ms, js], known[ks, ms, js] = values, True
-        np.minimum.at(best[0], self._group[ms], values)
-        np.minimum.at(best[1], self._body[js], values)
 
     def overlaps(self, name: str, T, link_poses, object_poses: dict, ignore=()) -> list:
         """Where object ``name``'s box at pose ``T`` would be inside another body or a robot link:

@@ -1,4 +1,5 @@
 """The PyBullet scene, the cameras and the fcl clearance monitor."""
+import fcl
 import numpy as np
 import pybullet as p
 import pytest
@@ -279,3 +280,19 @@ def test_layered_frames_are_the_frames_of_the_whole_world(scene):
     finally:
         w.close()
     assert not p.isConnected(copy) and w.extras == {}
+
+
+def test_fcl_places_a_shape_at_the_rotation_it_is_given():
+    """The monitor sets fcl's rotations as quaternions: fcl's matrix back equals the given one, for
+    random rotations and for half turns (where the largest component is not w)."""
+    from scipy.spatial.transform import Rotation
+
+    from labkit.sim.clearance import quaternion
+
+    rotations = list(Rotation.random(2000, random_state=3).as_matrix())
+    rotations += [Rotation.from_rotvec(np.pi * np.array(v) / np.linalg.norm(v)).as_matrix()
+                  for v in [(1, -1, 0), (0, 1, -1), (1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 2, 0.5)]]
+    shape = fcl.CollisionObject(fcl.Box(1.0, 1.0, 1.0))
+    for R in rotations:
+        shape.setQuatRotation(quaternion(R))
+        assert np.abs(shape.getRotation() - R).max() < 1e-12
