@@ -425,14 +425,15 @@ class ClearanceMonitor:
 
     def _bounds(self, movers, parts_T, held) -> np.ndarray:
         """Lower bounds (steps, movers, parts): the covering spheres' at an *anchor* step, first the
-        first step and again once any shape's path since the last anchor exceeds :data:`REFRESH`;
+        first step and again once a fingertip's or an object's path since the last anchor exceeds
+        :data:`REFRESH`;
         at the steps between, the anchor's less how far each mover and each part has moved since."""
         N, n, s0 = len(movers), self._n, self._n_static
+        # the path of the last shape (a fingertip, the farthest from the base) and of the objects
+        # chooses the anchors; any choice gives lower bounds, this one keeps them within a few cm
+        tips = np.concatenate([movers[:, n - 1:, :3, 3], parts_T[:, s0:, :3, 3]], axis=1)
         step = np.zeros(N)
-        if N > 1:
-            step[1:] = np.maximum(_shift(movers[1:], movers[:-1], self._reach, self._weight).max(axis=1),
-                                  _shift(parts_T[1:, s0:], parts_T[:-1, s0:], self._object_reach).max(axis=1,
-                                                                                                     initial=0.0))
+        step[1:] = np.sqrt(np.square(np.diff(tips, axis=0)).sum(axis=2)).max(axis=1)
         anchors, path = [0], 0.0
         for k, moved in enumerate(step.tolist()):
             path += moved
