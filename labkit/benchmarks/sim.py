@@ -74,7 +74,7 @@ SPLIT = (
     ("physics step", "world", ("step",)),
     ("PyBullet state in/out", "world", ("set_arm", "set_fingers")),
     ("PyBullet state in/out", "executor", ("_link_states", "_read_objects", "_carry")),
-    ("clearance monitor", "monitor", ("measure",)),
+    ("clearance monitor", "monitor", ("measure_steps",)),
 )
 
 
