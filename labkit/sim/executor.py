@@ -44,8 +44,9 @@ monitor (:mod:`labkit.sim.clearance`) measures every robot link against every bo
 """
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import replace
-from math import asin
+from math import asin, inf
 
 import numpy as np
 import pybullet as p
@@ -137,6 +138,7 @@ class Executor:
         self._goal_key, self._goal = None, None
         self._object_index = {name: i for i, name in enumerate(world.bodies)}
         self._locate = Locator(scene)
+        self._cells = [((0.0,) * 3, (0.0,) * 3, None)] * len(self._body_ids)  # (lo, hi, location): none yet
         world.set_arm(self.q)
         world.set_fingers(self.fingers)
         self._read_objects()
@@ -149,10 +151,15 @@ class Executor:
         """Object poses from PyBullet: ``self.states`` (k, 7) position + quaternion, ``self.poses`` (4x4);
         with ``links``, the link states of :meth:`link_poses` turned into poses in the same pass (returned)."""
         client, get = self.world.client, p.getBasePositionAndOrientation
-        states = [sum(get(b, physicsClientId=client), ()) for b in self._body_ids]
-        if links is not None:
-            states += [s[4] + s[5] for s in links]
-        states = np.array(states, dtype=float)
+        flat = []
+        for b in self._body_ids:
+            position, quaternion = get(b, physicsClientId=client)
+            flat += position
+            flat += quaternion
+        for s in links or ():
+            flat += s[4]
+            flat += s[5]
+        states = np.array(flat).reshape(-1, 7)
         T = pose_matrices(states[:, :3], states[:, 3:])
         k = len(self._body_ids)
         self.states = states[:k]
@@ -166,10 +173,23 @@ class Executor:
     def arrangement(self) -> dict:
         """Object -> location observed in the simulator (``inter`` when held, None when nowhere),
         from the poses read this control step."""
-        found = dict(zip(self.world.bodies, self._locate(self.states[:, :3])))
+        found = dict(zip(self.world.bodies, self._located()))
         if self.held is not None:
             found[self.held] = INTER
         return found
+
+    def _located(self) -> list:
+        """The location of each object now; searched for again only for an object that has left the
+        cell (:meth:`Locator.cell`) it was last found in, where every location stays what it was."""
+        cells, stale = self._cells, []
+        positions = self.states[:, :3].tolist()
+        for i, ((x, y, z), (lo, hi, _)) in enumerate(zip(positions, cells)):
+            if not (lo[0] < x < hi[0] and lo[1] < y < hi[1] and lo[2] < z < hi[2]):
+                stale.append(i)
+        if stale:
+            for i, at in zip(stale, self._locate([positions[i] for i in stale])):
+                cells[i] = self._locate.cell(positions[i]) + (at,)
+        return [at for _, _, at in cells]
 
     def link_poses(self) -> np.ndarray:
         """World poses (k, 4, 4) of the monitor's links, read from PyBullet (the hand's position
@@ -179,9 +199,9 @@ class Executor:
 
     def _link_states(self) -> tuple:
         """PyBullet's link states of the monitor's links (the hand's position and quaternion kept in
-        ``self._hand_state``)."""
-        states = p.getLinkStates(self.world.robot, self._link_ids, computeForwardKinematics=True,
-                                 physicsClientId=self.world.client)
+        ``self._hand_state``): the link frames of the last reset, which updates them (no forward
+        kinematics of its own)."""
+        states = p.getLinkStates(self.world.robot, self._link_ids, physicsClientId=self.world.client)
         self._hand_state = states[self._hand][4:6]
         return states
 
@@ -231,6 +251,8 @@ class Executor:
         """Compare the abstract state read now with the expected one; log every difference as an
         event (``by``: this step's scripted actions), with the states just before and after it."""
         now = self.arrangement()
+        if now == self.expected:
+            return
         found = changes(self.expected, now, self.k, (self.k + 1) * CONTROL_PERIOD, by)
         if not found:
             return
@@ -298,7 +320,7 @@ class Executor:
     def _left(self, result, goal, tol: float) -> tuple:
         """How far the end effector is from done: (total, outside the region, height, tilt, yaw), m and rad."""
         params = self.params
-        outside = float(np.maximum(0.0, -1e-4 - result.clearance[:4]).sum())
+        outside = sum(0.0 if v <= 0.0 else v for v in (-1e-4 - c for c in result.clearance[:4].tolist()))
         height = max(0.0, abs(result.task_error) - tol)
         tilt = max(0.0, result.down_error - params.angle_tol)
         yaw = 0.0
@@ -552,12 +574,26 @@ class Locator:
         self._lo = np.array([(lo[0], lo[1], lo[2] - 0.01) for lo, _ in boxes] + [tuple(-v for v in inf)])
         self._hi = np.array([hi for _, hi in boxes] + [inf])
         self._names = [loc.name for loc in scene.locations] + [None]
+        self._faces = [sorted(set(self._lo[:-1, a].tolist() + self._hi[:-1, a].tolist())) for a in range(3)]
 
     def __call__(self, positions) -> list:
         P = np.asarray(positions, dtype=float)[:, None, :]
         first = ((P >= self._lo) & (P <= self._hi)).all(axis=2).argmax(axis=1)
         names = self._names
         return [names[i] for i in first.tolist()]
+
+    def cell(self, position) -> tuple:
+        """``(lo, hi)``: the open box around ``position`` between the nearest region box faces on each
+        axis, in which every point is in the same region boxes as ``position`` (so has its location);
+        empty (lo = hi) when ``position`` is on a face."""
+        lo, hi = [], []
+        for v, faces in zip(position, self._faces):
+            i = bisect_right(faces, v)
+            below = faces[i - 1] if i else -inf
+            above = faces[i] if i < len(faces) else inf
+            lo.append(v if below == v else below)
+            hi.append(v if below == v else above)
+        return tuple(lo), tuple(hi)
 
 
 def _constraint(row: str) -> str:

@@ -116,6 +116,8 @@ class Recorder:
         widths = (1, 6, 6, 3, 3, 1, len(self.clearance_names), len(self.link_names), 1, 1, 3 * k, 4 * k)
         edges = np.cumsum((0,) + widths).tolist()
         self._columns = {key: (a, b) for key, a, b in zip(self.KEYS, edges, edges[1:])}
+        self._slices = [slice(*self._columns[key]) for key in ("q", "qd", "ee", "fingers", "clearance", "link_clearance")]
+        self._at = [self._columns[key][0] for key in ("step", "penetration", "grip", "objects")]
         self._data, self.n = np.empty((capacity, edges[-1])), 0
         self._pose_columns = np.r_[[c + 7 * i for i in range(k) for c in range(3)],
                                    [c + 7 * i for i in range(k) for c in range(3, 7)]].astype(int)
@@ -127,15 +129,11 @@ class Recorder:
         ``poses`` (objects, 7) positions and quaternions (values are copied)."""
         if self.n == len(self._data):
             self._data = np.concatenate([self._data, np.empty_like(self._data)])
-        row, c = self._data[self.n], self._columns
-        row[0], row[c["step"][0]], row[c["penetration"][0]], row[c["grip"][0]] = t, step, measure.penetration, \
-            measure.grip
-        for key, value in (("q", q), ("qd", qd), ("ee", ee), ("fingers", fingers), ("clearance", measure.by_body),
-                           ("link_clearance", measure.by_group)):
-            a, b = c[key]
-            row[a:b] = value
-        a = c["objects"][0]
-        row[a:] = np.asarray(poses, dtype=float).reshape(-1)[self._pose_columns]
+        row, (step_at, penetration_at, grip_at, objects_at) = self._data[self.n], self._at
+        row[0], row[step_at], row[penetration_at], row[grip_at] = t, step, measure.penetration, measure.grip
+        for columns, value in zip(self._slices, (q, qd, ee, fingers, measure.by_body, measure.by_group)):
+            row[columns] = value
+        row[objects_at:] = np.asarray(poses, dtype=float).reshape(-1)[self._pose_columns]
         self.n += 1
 
     def column(self, key: str) -> np.ndarray:
