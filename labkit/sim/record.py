@@ -116,6 +116,8 @@ class Recorder:
         widths = (1, 6, 6, 3, 3, 1, len(self.clearance_names), len(self.link_names), 1, 1, 3 * k, 4 * k)
         edges = np.cumsum((0,) + widths).tolist()
         self._columns = {key: (a, b) for key, a, b in zip(self.KEYS, edges, edges[1:])}
+        self._slices = [slice(*self._columns[key]) for key in ("q", "qd", "ee", "fingers")]
+        self._at = [self._columns[key][0] for key in ("step", "objects")]
         self._data, self.n = np.empty((capacity, edges[-1])), 0
         self._pose_columns = np.r_[[c + 7 * i for i in range(k) for c in range(3)],
                                    [c + 7 * i for i in range(k) for c in range(3, 7)]].astype(int)
@@ -128,13 +130,11 @@ class Recorder:
         are copied)."""
         if self.n == len(self._data):
             self._data = np.concatenate([self._data, np.empty_like(self._data)])
-        row, c = self._data[self.n], self._columns
-        row[0], row[c["step"][0]] = t, step
-        for key, value in (("q", q), ("qd", qd), ("ee", ee), ("fingers", fingers)):
-            a, b = c[key]
-            row[a:b] = value
-        a = c["objects"][0]
-        row[a:] = np.asarray(poses, dtype=float).reshape(-1)[self._pose_columns]
+        row, (step_at, objects_at) = self._data[self.n], self._at
+        row[0], row[step_at] = t, step
+        for columns, value in zip(self._slices, (q, qd, ee, fingers)):
+            row[columns] = value
+        row[objects_at:] = np.asarray(poses, dtype=float).reshape(-1)[self._pose_columns]
         self.n += 1
         if measure is not None:
             self.measured([measure])
