@@ -40,7 +40,9 @@ integrated exactly (``q += q_dot * dt``) and written into PyBullet with
 tracking because the controller is kinematic (the paper's robot takes velocity
 commands), the limits are then checked on exactly the commanded signal, and the run
 stays bit-for-bit repeatable with the fixed time step. Every control step the clearance
-monitor (:mod:`labkit.sim.clearance`) measures every robot link against every body.
+monitor (:mod:`labkit.sim.clearance`) measures every robot link against every body; it is
+handed each plan step's control steps together when the step ends (one vectorised pass
+instead of one call per step; nothing in the loop reads them before).
 """
 from __future__ import annotations
 
