@@ -74,10 +74,11 @@ def fcl_geometry(kind: str, size) -> fcl.CollisionGeometry:
 _REQUEST = fcl.DistanceRequest(enable_signed_distance=True)
 
 
-def quaternion(R) -> np.ndarray:
-    """The unit quaternion (w, x, y, z) of a rotation matrix (Shepperd: from its largest component).
+def fcl_quaternion(R) -> np.ndarray:
+    """The unit quaternion of a rotation matrix in fcl's order (w, x, y, z; PyBullet's is x, y, z, w),
+    by Shepperd's method: from its largest component.
 
-    >>> quaternion([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).round(6).tolist()
+    >>> fcl_quaternion([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).round(6).tolist()
     [0.707107, 0.0, 0.0, 0.707107]
     """
     (a, b, c), (d, e, f), (g, h, i) = np.asarray(R, dtype=float).tolist()
@@ -97,7 +98,7 @@ def quaternion(R) -> np.ndarray:
 
 
 def _shift(T, T0, reach, weight=None) -> np.ndarray:
-    """How far (m) any point of each shape moved from poses ``T0`` to ``T`` (..., k, 4, 4), at most:
+    """How far (m) any point of each shape moved from poses ``T0`` to ``T`` (..., k, 4, 4; or 3, 4), at most:
     ``|dt| + |dR|_F reach`` (``reach`` (k,) the farthest point from each shape's origin; ``weight``
     (k, 3) the rotation's columns that count: a cylinder turned about its own axis has not moved)."""
     d = T[..., :3, :] - T0[..., :3, :]
@@ -134,7 +135,6 @@ def covering_spheres(kind: str, size) -> tuple:
     return centres, np.full(n, float(np.sqrt(piece ** 2 + corner)))
 
 
-
 class _Shapes:
     """k shapes as fcl objects, placed on demand."""
 
@@ -146,11 +146,10 @@ class _Shapes:
         """Shape ``i`` moved to pose ``T`` (skipped when it is already there)."""
         key = T.tobytes()
         if self.placed[i] != key:   # (fcl sets a quaternion twice as fast as a matrix)
-            self.objects[i].setQuatRotation(quaternion(T[:3, :3]))
+            self.objects[i].setQuatRotation(fcl_quaternion(T[:3, :3]))
             self.objects[i].setTranslation(T[:3, 3])
             self.placed[i] = key
         return self.objects[i]
-
 
 
 class _Cover:
@@ -188,7 +187,6 @@ class Measure:
     by_group: np.ndarray
     penetration: float
     grip: float
-
 
 
 @dataclass(frozen=True)
@@ -426,8 +424,8 @@ class ClearanceMonitor:
     def _bounds(self, movers, parts_T, held) -> np.ndarray:
         """Lower bounds (steps, movers, parts): the covering spheres' at an *anchor* step, first the
         first step and again once a fingertip's or an object's path since the last anchor exceeds
-        :data:`REFRESH`;
-        at the steps between, the anchor's less how far each mover and each part has moved since."""
+        :data:`REFRESH`; at the steps between, the anchor's less how far each mover and each part
+        has moved since."""
         N, n, s0 = len(movers), self._n, self._n_static
         # the path of the last shape (a fingertip, the farthest from the base) and of the objects
         # chooses the anchors; any choice gives lower bounds, this one keeps them within a few cm
@@ -485,7 +483,7 @@ class ClearanceMonitor:
         prev = np.empty_like(rel)
         prev[1:] = rel[:-1]
         prev[first] = self._rel[pair[first]]
-        moved = self._moved(rel, prev, ms)
+        moved = _shift(rel, prev, self._reach[ms], self._weight[ms])
         moved[np.isnan(moved)] = np.inf   # never seen
         values, last_of, path_of = D[ks, ms, js].tolist(), self._last, self._path
         grips, g_of, b_of = gripping[ms, js].tolist(), group[ms].tolist(), body[js].tolist()
@@ -515,14 +513,6 @@ class ClearanceMonitor:
         A, B = movers[ks, ms, :3], parts_T[ks, js, :3]
         A[:, :, 3] -= B[:, :, 3]
         return np.matmul(B[:, :, :3].transpose(0, 2, 1), A)
-
-    def _moved(self, rel, rel0, ms) -> np.ndarray:
-        """How far (m) the movers ``ms`` moved relative to their parts from ``rel0`` to ``rel`` (entries,
-        3, 4), at most (as :func:`_shift`); NaN where ``rel0`` is NaN (never seen)."""
-        d = rel - rel0
-        d *= d
-        return np.sqrt((d[..., :3].sum(axis=-2) * self._weight[ms]).sum(axis=-1)) * self._reach[ms] \
-            + np.sqrt(d[..., 3].sum(axis=-1))
 
     def overlaps(self, name: str, T, link_poses, object_poses: dict, ignore=()) -> list:
         """Where object ``name``'s box at pose ``T`` would be inside another body or a robot link:

@@ -238,7 +238,7 @@ class Executor:
         self._notice(by)
         self._measuring.append((links, self._objects_T, self.held, self.grip, support and self.held is not None))
         self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, self._hand_state[0], self.fingers,
-                          index, None, self.states)
+                          index, self.states)
         if self.frame_every and self.k % self.frame_every == 0:
             self.recorder.frame(self._banner())
         self.k += 1
@@ -547,7 +547,6 @@ class Executor:
                              f"no plan from the observed state: {found.reason}")
                     break
                 queue = list(found.plan.steps[1:])
-        self._measure()
         self.completed = error is None
         if self.frame_every:  # the final state closes the film
             self.recorder.frame(self._banner())

@@ -124,10 +124,9 @@ class Recorder:
         self._render, self.frames, self.render_seconds = render, [], 0.0
         self.closeups = []
 
-    def add(self, t: float, q, qd, ee, fingers, step: int, measure, poses) -> None:
-        """One control step's row: ``measure`` a :class:`~labkit.sim.clearance.Measure` (or None:
-        given later, by :meth:`measured`), ``poses`` (objects, 7) positions and quaternions (values
-        are copied)."""
+    def add(self, t: float, q, qd, ee, fingers, step: int, poses) -> None:
+        """One control step's row, its clearances to come (:meth:`measured`): ``poses`` (objects, 7)
+        positions and quaternions (values are copied)."""
         if self.n == len(self._data):
             self._data = np.concatenate([self._data, np.empty_like(self._data)])
         row, (step_at, objects_at) = self._data[self.n], self._at
@@ -136,17 +135,14 @@ class Recorder:
             row[columns] = value
         row[objects_at:] = np.asarray(poses, dtype=float).reshape(-1)[self._pose_columns]
         self.n += 1
-        if measure is not None:
-            self.measured([measure])
 
     def measured(self, measures) -> None:
-        """The clearances of the last ``len(measures)`` rows: :class:`~labkit.sim.clearance.Measure`
-        s, or the :class:`~labkit.sim.clearance.Measures` of those steps."""
+        """The clearances of the last ``len(measures)`` rows, from the
+        :class:`~labkit.sim.clearance.Measures` of those steps."""
         rows = self._data[self.n - len(measures):self.n]
-        for key, field_ in (("clearance", "by_body"), ("link_clearance", "by_group"), ("penetration", "penetration"),
-                            ("grip", "grip")):
+        for key, values in (("clearance", measures.by_body), ("link_clearance", measures.by_group),
+                            ("penetration", measures.penetration), ("grip", measures.grip)):
             a, b = self._columns[key]
-            values = getattr(measures, field_) if hasattr(measures, field_) else [getattr(m, field_) for m in measures]
             rows[:, a:b] = np.reshape(values, (len(rows), b - a))
 
     def column(self, key: str) -> np.ndarray:

@@ -287,12 +287,12 @@ def test_fcl_places_a_shape_at_the_rotation_it_is_given():
     random rotations and for half turns (where the largest component is not w)."""
     from scipy.spatial.transform import Rotation
 
-    from labkit.sim.clearance import quaternion
+    from labkit.sim.clearance import fcl_quaternion
 
     rotations = list(Rotation.random(2000, random_state=3).as_matrix())
     rotations += [Rotation.from_rotvec(np.pi * np.array(v) / np.linalg.norm(v)).as_matrix()
                   for v in [(1, -1, 0), (0, 1, -1), (1, 0, 0), (0, 1, 0), (0, 0, 1), (-1, 2, 0.5)]]
     shape = fcl.CollisionObject(fcl.Box(1.0, 1.0, 1.0))
     for R in rotations:
-        shape.setQuatRotation(quaternion(R))
+        shape.setQuatRotation(fcl_quaternion(R))
         assert np.abs(shape.getRotation() - R).max() < 1e-12
