@@ -5,8 +5,9 @@
 - ``sim_task2_split``: where a headless control step's wall time goes, from one more run
   with a timer around each part (so it adds a few microseconds a call): the controller
   (kinematics, rows, QP), the physics step, the PyBullet state written and read (arm and
-  finger resets, link and object poses, the carried object), the clearance monitor, and
-  the rest (the executor's own Python and the log).
+  finger resets, object poses and finger angles, the carried object), the clearance monitor
+  (with its inputs: the links' poses from the joint angles, the objects' poses), and the rest
+  (the executor's own Python and the log).
 - ``sim_task2_gif``: the same run rendering an overview frame every 20 control steps at
   320x240 (``ER_TINY_RENDERER``, in two layers: :class:`labkit.sim.camera.Layers`), then
   the GIF written with Pillow: render time, write time and their sum (target <= 5 s);
@@ -73,8 +74,8 @@ SPLIT = (
     ("controller", "controller", ("step",)),
     ("physics step", "world", ("step",)),
     ("PyBullet state in/out", "world", ("set_arm", "set_fingers")),
-    ("PyBullet state in/out", "executor", ("_link_states", "_read_objects", "_carry")),
-    ("clearance monitor", "monitor", ("measure_steps",)),
+    ("PyBullet state in/out", "executor", ("_read_objects", "_carry", "_finger_angles")),
+    ("clearance monitor", "executor", ("_measure",)),
 )
 
 

@@ -212,6 +212,28 @@ class SerialArm:
         out[:, 3, 3] = 1.0
         return out
 
+    def frames_many(self, Q) -> np.ndarray:
+        """:meth:`frames` of every row of ``Q`` (N, n) at once: (N, n+1, 4, 4), one product per joint.
+
+        >>> arm = SerialArm("two-link", (DHJoint(1.0, 0.0, 0.0), DHJoint(1.0, 0.0, 0.0)),
+        ...                 q_min=-np.ones(2), q_max=np.ones(2), qd_max=np.ones(2))
+        >>> bool(np.allclose(arm.frames_many([[0.0, 0.5], [0.3, -0.2]])[1], arm.frames([0.3, -0.2])))
+        True
+        """
+        Q = np.asarray(Q, dtype=float).reshape(-1, self.n)
+        ca, sa, a, d, sign, offset = np.array(self._rows).T
+        theta = Q * sign + offset
+        ct, st = np.cos(theta), np.sin(theta)
+        A = np.zeros(Q.shape + (4, 4))   # Rz(theta) Tz(d) Tx(a) Rx(alpha), per step and joint
+        A[..., 0, 0], A[..., 0, 1], A[..., 0, 2], A[..., 0, 3] = ct, -st * ca, st * sa, a * ct
+        A[..., 1, 0], A[..., 1, 1], A[..., 1, 2], A[..., 1, 3] = st, ct * ca, -ct * sa, a * st
+        A[..., 2, 1], A[..., 2, 2], A[..., 2, 3], A[..., 3, 3] = sa, ca, d, 1.0
+        out = np.empty((len(Q), self.n + 1, 4, 4))
+        out[:, 0] = self.base
+        for j in range(self.n):
+            np.matmul(out[:, j], A[:, j], out=out[:, j + 1])
+        return out
+
     def ee_pose(self, q, frames=None) -> np.ndarray:
         """World pose of the end effector (4x4); ``frames`` reuses a :meth:`frames` result."""
         frames = self.frames(q) if frames is None else frames

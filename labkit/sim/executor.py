@@ -39,10 +39,14 @@ integrated exactly (``q += q_dot * dt``) and written into PyBullet with
 ``q_dot`` through the physics step. We reset kinematically rather than trust motor
 tracking because the controller is kinematic (the paper's robot takes velocity
 commands), the limits are then checked on exactly the commanded signal, and the run
-stays bit-for-bit repeatable with the fixed time step. Every control step the clearance
-monitor (:mod:`labkit.sim.clearance`) measures every robot link against every body; it is
-handed each plan step's control steps together when the step ends (one vectorised pass
-instead of one call per step; nothing in the loop reads them before).
+stays bit-for-bit repeatable with the fixed time step. PyBullet's arm is put back at the
+integrated ``q`` after a step only when something reads it (the carried object, finger
+contacts, a frame): the next period's reset starts the physics step from the same state
+either way. Every control step the clearance monitor (:mod:`labkit.sim.clearance`)
+measures every robot link against every body; it is handed each plan step's control steps
+together when the step ends (one vectorised pass instead of one call per step; nothing in
+the loop reads them before), the links' poses from the joint angles
+(:func:`labkit.sim.urdf.link_poses`, PyBullet's finger angles) in one pass too.
 """
 from __future__ import annotations
 
@@ -65,6 +69,7 @@ from labkit.sim.camera import closeup_camera, overview_camera, render
 from labkit.sim.clearance import ClearanceMonitor
 from labkit.sim.grip import FINGERS, contact_angles, finger_contacts, holds
 from labkit.sim.record import Execution, Recorder, StepRecord
+from labkit.sim.urdf import link_poses
 from labkit.sim.world import TIME_STEP, home_configuration, pose_matrices
 
 #: Object motion (m) below which a goal is not rebuilt.
@@ -130,8 +135,9 @@ class Executor:
         self.frame_every = frame_every
         self.monitor = ClearanceMonitor(static_parts(scene), {o.name: o.size for o in scene.objects},
                                         base=scene.robot.pose())
-        self._link_ids = [world.links[name] for name in self.monitor.links]
         self._hand = self.monitor.links.index("jaco_link_6")
+        self._hand_link = world.links["jaco_link_6"]
+        self._qd, self._synced = np.zeros(6), True
         camera = overview_camera(scene)
         self.recorder = Recorder(self.monitor.bodies, self.monitor.groups, tuple(world.bodies),
                                  lambda: render(world.client, camera, *frame_size))
@@ -152,24 +158,24 @@ class Executor:
         self.completed = False
 
     # ------------------------------------------------------------ reading the simulator
-    def _read_objects(self, links=None):
-        """Object poses from PyBullet: ``self.states`` (k, 7) position + quaternion, ``self.poses`` (4x4);
-        with ``links``, the link states of :meth:`link_poses` turned into poses in the same pass (returned)."""
+    def _read_objects(self) -> None:
+        """Object poses from PyBullet: ``self.states`` (k, 7) positions and quaternions (:attr:`poses`
+        makes the 4x4 poses from them when asked)."""
         client, get = self.world.client, p.getBasePositionAndOrientation
         flat = []
         for b in self._body_ids:
             position, quaternion = get(b, physicsClientId=client)
             flat += position
             flat += quaternion
-        for s in links or ():
-            flat += s[4]
-            flat += s[5]
-        states = np.array(flat).reshape(-1, 7)
-        T = pose_matrices(states[:, :3], states[:, 3:])
-        k = len(self._body_ids)
-        self.states, self._objects_T = states[:k], T[:k]
-        self.poses = dict(zip(self.world.bodies, T[:k]))
-        return T[k:]
+        self.states = np.array(flat).reshape(-1, 7)
+        self._poses = None
+
+    @property
+    def poses(self) -> dict:
+        """Object name -> world pose (4x4) read this control step."""
+        if self._poses is None:
+            self._poses = dict(zip(self.world.bodies, pose_matrices(self.states[:, :3], self.states[:, 3:])))
+        return self._poses
 
     def object_poses(self) -> dict:
         """World pose (4x4) of every object, read from PyBullet."""
@@ -197,18 +203,27 @@ class Executor:
         return [at for _, _, at in cells]
 
     def link_poses(self) -> np.ndarray:
-        """World poses (k, 4, 4) of the monitor's links, read from PyBullet (the hand's position
-        and quaternion are kept in ``self._hand_state``)."""
-        states = self._link_states()
-        return pose_matrices([s[4] for s in states], [s[5] for s in states])
+        """World poses (k, 4, 4) of the monitor's links now (:func:`~labkit.sim.urdf.link_poses`)."""
+        return link_poses(self.arm, self.q, self.fingers, self.monitor.links)[0]
 
-    def _link_states(self) -> tuple:
-        """PyBullet's link states of the monitor's links (the hand's position and quaternion kept in
-        ``self._hand_state``): the link frames of the last reset, which updates them (no forward
-        kinematics of its own)."""
-        states = p.getLinkStates(self.world.robot, self._link_ids, physicsClientId=self.world.client)
-        self._hand_state = states[self._hand][4:6]
-        return states
+    def _finger_angles(self) -> list:
+        """The proximal finger joints' angles in PyBullet (its position motors track the commanded
+        ``fingers`` within a step, and a contact may push them)."""
+        world = self.world
+        return [s[0] for s in p.getJointStates(world.robot, world.finger_joints, physicsClientId=world.client)]
+
+    def _sync(self) -> None:
+        """Put PyBullet's arm at the integrated ``q`` (the physics step left it where its motors
+        took it), before anything reads the robot from PyBullet: the carried object's hand
+        pose, finger contacts, a frame."""
+        if not self._synced:
+            self.world.set_arm(self.q, self._qd, motors=False)  # the next period sets the motors again
+            self._synced = True
+
+    def _hand_pose(self) -> tuple:
+        """The hand's (``jaco_link_6``) world position and quaternion in PyBullet, synced first."""
+        self._sync()
+        return p.getLinkState(self.world.robot, self._hand_link, physicsClientId=self.world.client)[4:6]
 
     # ------------------------------------------------------------ one control period
     def tick(self, qd, index: int, support=False) -> None:
@@ -223,6 +238,7 @@ class Executor:
                 self._move(m)
                 by.append(f"--move {m.text()}")
         world.set_arm(self.q, qd)
+        self._qd, self._synced = qd, True
         fingers = self.fingers.tolist()
         if fingers != self._fingers_set:
             world.set_fingers(self.fingers)
@@ -230,27 +246,34 @@ class Executor:
         for _ in range(self._substeps):
             world.step()
         self.q = self.q + CONTROL_PERIOD * qd
-        world.set_arm(self.q, qd, motors=False)  # the next period sets the motors again
-        states = self._link_states()
+        self._synced = False
         if self.held is not None:
-            self._carry(*self._hand_state)
-        links = self._read_objects(states)
+            self._carry(*self._hand_pose())
+        self._read_objects()
         self._notice(by)
-        self._measuring.append((links, self._objects_T, self.held, self.grip, support and self.held is not None))
-        self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, self._hand_state[0], self.fingers,
-                          index, self.states)
+        self._measuring.append((self.q, self._finger_angles(), self.states, self.held, self.grip,
+                                support and self.held is not None))
+        self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, self.fingers, index, self.states)
         if self.frame_every and self.k % self.frame_every == 0:
-            self.recorder.frame(self._banner())
+            self._frame()
         self.k += 1
+
+    def _frame(self) -> None:
+        self._sync()
+        self.recorder.frame(self._banner())
 
     def _measure(self) -> None:
         """Hand the clearance monitor the control steps logged since the last call, all at once
         (:meth:`~labkit.sim.clearance.ClearanceMonitor.measure_steps`), and log its measures."""
         if not self._measuring:
             return
-        links, objects, held, grip, support = zip(*self._measuring)
+        q, fingers, states, held, grip, support = zip(*self._measuring)
         self._measuring = []
-        self.recorder.measured(self.monitor.measure_steps(np.array(links), np.array(objects), held, grip, support))
+        links = link_poses(self.arm, q, fingers, self.monitor.links)
+        states = np.array(states)
+        objects = pose_matrices(states[..., :3], states[..., 3:]).reshape(states.shape[:2] + (4, 4))
+        measures = self.monitor.measure_steps(links, objects, held, grip, support)
+        self.recorder.measured(measures, ee=links[:, self._hand, :3, 3])
 
     def _banner(self) -> str | None:
         """The caption of a frame within :data:`BANNER_SECONDS` after a replan (the GIF marks each)."""
@@ -406,6 +429,7 @@ class Executor:
         angles = contact_angles(T_hand, self.poses[target], self.scene.object(target).size, self.fingers)
         goal = np.where(np.isnan(angles), FINGER_Q_MAX, angles)
         self._move_fingers(goal, record.index, support)
+        self._sync()
         contacts = finger_contacts(self.world, target, self.params.grip_tolerance)
         record.grasp = {"object": target, "finger_angles_rad": [round(float(a), 6) for a in self.fingers],
                         "finger_contacts": int(sum(c is not None for c in contacts)),
@@ -442,8 +466,7 @@ class Executor:
         """Make ``name`` part of the hand: massless (static to PyBullet) and moved with the hand
         every control step at its pose in the hand now (:meth:`_carry`)."""
         client = self.world.client
-        hand = p.getLinkState(self.world.robot, self.world.links["jaco_link_6"], computeForwardKinematics=True,
-                              physicsClientId=client)[4:6]
+        hand = self._hand_pose()
         obj = p.getBasePositionAndOrientation(self.world.bodies[name], physicsClientId=client)
         self.grasp_pose = p.multiplyTransforms(*p.invertTransform(*hand), *obj)  # the object in the hand's frame
         p.changeDynamics(self.world.bodies[name], -1, mass=0.0, physicsClientId=client)
@@ -549,7 +572,7 @@ class Executor:
                 queue = list(found.plan.steps[1:])
         self.completed = error is None
         if self.frame_every:  # the final state closes the film
-            self.recorder.frame(self._banner())
+            self._frame()
         return self.recorder.execution(records, error, self.monitor.minima())
 
     def replan(self, ee: str) -> Replan:

@@ -116,7 +116,7 @@ class Recorder:
         widths = (1, 6, 6, 3, 3, 1, len(self.clearance_names), len(self.link_names), 1, 1, 3 * k, 4 * k)
         edges = np.cumsum((0,) + widths).tolist()
         self._columns = {key: (a, b) for key, a, b in zip(self.KEYS, edges, edges[1:])}
-        self._slices = [slice(*self._columns[key]) for key in ("q", "qd", "ee", "fingers")]
+        self._slices = [slice(*self._columns[key]) for key in ("q", "qd", "fingers")]
         self._at = [self._columns[key][0] for key in ("step", "objects")]
         self._data, self.n = np.empty((capacity, edges[-1])), 0
         self._pose_columns = np.r_[[c + 7 * i for i in range(k) for c in range(3)],
@@ -124,24 +124,24 @@ class Recorder:
         self._render, self.frames, self.render_seconds = render, [], 0.0
         self.closeups = []
 
-    def add(self, t: float, q, qd, ee, fingers, step: int, poses) -> None:
-        """One control step's row, its clearances to come (:meth:`measured`): ``poses`` (objects, 7)
-        positions and quaternions (values are copied)."""
+    def add(self, t: float, q, qd, fingers, step: int, poses) -> None:
+        """One control step's row, its end effector and clearances to come (:meth:`measured`):
+        ``poses`` (objects, 7) positions and quaternions (values are copied)."""
         if self.n == len(self._data):
             self._data = np.concatenate([self._data, np.empty_like(self._data)])
         row, (step_at, objects_at) = self._data[self.n], self._at
         row[0], row[step_at] = t, step
-        for columns, value in zip(self._slices, (q, qd, ee, fingers)):
+        for columns, value in zip(self._slices, (q, qd, fingers)):
             row[columns] = value
         row[objects_at:] = np.asarray(poses, dtype=float).reshape(-1)[self._pose_columns]
         self.n += 1
 
-    def measured(self, measures) -> None:
-        """The clearances of the last ``len(measures)`` rows, from the
-        :class:`~labkit.sim.clearance.Measures` of those steps."""
+    def measured(self, measures, ee) -> None:
+        """The clearances and end-effector positions ``ee`` (rows, 3) of the last ``len(measures)``
+        rows, from the :class:`~labkit.sim.clearance.Measures` of those steps."""
         rows = self._data[self.n - len(measures):self.n]
         for key, values in (("clearance", measures.by_body), ("link_clearance", measures.by_group),
-                            ("penetration", measures.penetration), ("grip", measures.grip)):
+                            ("penetration", measures.penetration), ("grip", measures.grip), ("ee", ee)):
             a, b = self._columns[key]
             rows[:, a:b] = np.reshape(values, (len(rows), b - a))
 

@@ -106,6 +106,45 @@ def urdf_text() -> str:
     return "\n".join(parts) + "\n"
 
 
+def _turns(angles, axis: int) -> np.ndarray:
+    """Rotations (N, 4, 4) by ``angles`` (N,) about coordinate axis ``axis`` (0, 1, 2 for x, y, z)."""
+    c, s = np.cos(angles), np.sin(angles)
+    i, j = [k for k in range(3) if k != axis]
+    if axis == 1:   # about y: z turns towards x
+        i, j = j, i
+    T = np.zeros((len(angles), 4, 4))
+    T[:, axis, axis] = T[:, 3, 3] = 1.0
+    T[:, i, i], T[:, i, j], T[:, j, i], T[:, j, j] = c, -s, s, c
+    return T
+
+
+def link_poses(arm, Q, fingers, names) -> np.ndarray:
+    """World poses (N, len(names), 4, 4) of the URDF links ``names`` at the arm's joint angles
+    ``Q`` (N, 6) and the proximal finger angles ``fingers`` (N, 3), without PyBullet: the link
+    frames PyBullet reports for the same angles (``jaco_link_i`` is DH frame i,
+    ``jaco_body_i`` frame i-1 turned by ``Rz(theta_i)``, ``jaco_finger_k`` frame 6 at
+    :func:`~labkit.robot.shapes.finger_pose`). ``arm`` is the :func:`~labkit.robot.jaco.jaco`
+    on the robot's base pose.
+    """
+    Q = np.asarray(Q, dtype=float).reshape(-1, 6)
+    fingers = np.asarray(fingers, dtype=float).reshape(-1, 3)
+    frames = arm.frames_many(Q)
+    out = np.empty((len(Q), len(names), 4, 4))
+    for at, name in enumerate(names):
+        kind, k = name.rsplit("_", 1)
+        k = int(k)
+        if kind == "jaco_link":
+            out[:, at] = frames[:, k]
+        elif kind == "jaco_body":
+            row = DH_TABLE[k - 1]
+            np.matmul(frames[:, k - 1], _turns(row.sign * Q[:, k - 1] + row.offset, 2), out=out[:, at])
+        elif kind == "jaco_finger":
+            np.matmul(frames[:, 6] @ finger_frame(k - 1), _turns(-fingers[:, k - 1], 1), out=out[:, at])
+        else:
+            raise ValueError(f"link_poses: no link {name!r} in the URDF")
+    return out
+
+
 def write_urdf(path=URDF_PATH) -> Path:
     """Write :func:`urdf_text` to ``path`` (default: the committed asset); return the path."""
     path = Path(path)

@@ -62,6 +62,16 @@ def test_fast_kinematics_equals_reference_forms(name):
         assert np.allclose(frames[:, 3], [0, 0, 0, 1])
 
 
+@pytest.mark.parametrize("name", ARMS)
+def test_frames_of_many_configurations_at_once(name):
+    arm = ARMS[name]
+    Q = np.array([arm.random_q(RNG) for _ in range(30)])
+    many = arm.frames_many(Q)
+    assert many.shape == (30, arm.n + 1, 4, 4)
+    assert np.abs(many - np.array([arm.frames(q) for q in Q])).max() <= 1e-12
+    assert np.array_equal(arm.frames_many(Q[3]), many[3:4])
+
+
 def test_bad_shapes_are_rejected():
     with pytest.raises(ValueError, match="q_max"):
         SerialArm("bad", (DHJoint(1.0, 0.0, 0.0),), q_min=[0.0], q_max=[0.0, 1.0], qd_max=[1.0])

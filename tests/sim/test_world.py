@@ -10,6 +10,7 @@ from labkit.robot.jaco import jaco
 from labkit.robot.shapes import link_shapes
 from labkit.sim import camera
 from labkit.sim.clearance import BASE_LINK, CUTOFF, HELD, LINK_GROUPS, ClearanceMonitor, covering_spheres
+from labkit.sim.urdf import link_poses
 from labkit.sim.world import build_world, home_configuration
 
 
@@ -43,6 +44,27 @@ def test_home_configuration_puts_the_gripper_down_at_inter(scene, world):
     # the simulator agrees with labkit's kinematics on the robot's base pose
     world.set_arm(q)
     assert np.abs(world.link_pose("jaco_link_6") - T).max() < 1e-6
+
+
+def test_link_poses_are_pybullets_link_frames(scene):
+    """labkit.sim.urdf.link_poses (the monitor's links from joint and finger angles, no PyBullet)
+    against PyBullet's link frames of the same angles: 40 random arm and finger configurations."""
+    w = build_world(scene)
+    try:
+        arm, rng = jaco(base=scene.robot.pose()), np.random.default_rng(7)
+        names = [n for n in w.links if n.startswith(("jaco_body", "jaco_link", "jaco_finger"))]
+        Q = np.array([arm.random_q(rng) for _ in range(40)])
+        F = rng.uniform(0.0, 1.2, (40, 3))
+        mine = link_poses(arm, Q, F, names)
+        for q, f, T in zip(Q, F, mine):
+            w.set_arm(q)
+            for j, a in zip(w.finger_joints, f):
+                p.resetJointState(w.robot, j, float(a), physicsClientId=w.client)
+            assert np.abs(np.array([w.link_pose(n) for n in names]) - T).max() < 2e-6
+    finally:
+        w.close()
+    with pytest.raises(ValueError, match="no link 'jaco_wrist_1'"):
+        link_poses(arm, Q[:1], F[:1], ["jaco_wrist_1"])
 
 
 def _monitor(scene, parts=None, objects=None):
