@@ -337,12 +337,12 @@ class Executor:
     # ------------------------------------------------------------ phases
     def goal(self, phase, step, target, aligned: bool = True):
         """The controller goal of a reach phase, rebuilt only when an object has moved."""
-        poses = self.poses
         where = np.rint(self.states[:, :3] / GOAL_RESOLUTION)
         if self.held is not None:
             where[self._object_index[self.held]] = 0.0
         key = (phase, step.ee, self.held, aligned, where.tobytes())
         if key != self._goal_key:
+            poses = self.poses
             positions = {n: T[:3, 3] for n, T in poses.items()}
             axis = None
             if phase.height == "grasp":
