@@ -1,13 +1,15 @@
 """Benchmarks of the sim stage (see labkit.bench): Task 2 on the simulated JACO.
 
 - ``sim_task2_headless``: Task 2 (eq. 8) planned, then executed headless with no frames;
-  simulated time over wall time of the execution, target >= 40x real time.
+  simulated time over wall time of the execution, target >= 40x real time; and the same
+  run with the clearance monitor in this process, alternately (a ratio row).
 - ``sim_task2_split``: where a headless control step's wall time goes, from one more run
   with a timer around each part (so it adds a few microseconds a call): the controller
   (kinematics, rows, QP), the physics step, the PyBullet state written and read (arm and
   finger resets, object poses and finger angles, the carried object), the clearance monitor
-  (with its inputs: the links' poses from the joint angles, the objects' poses), and the rest
-  (the executor's own Python and the log).
+  (what the control loop spends on it: handing each plan step's batch to the worker process
+  of :mod:`labkit.sim.background` and waiting for the last one; or all of it, in one process),
+  and the rest (the executor's own Python and the log).
 - ``sim_task2_gif``: the same run rendering an overview frame every 20 control steps at
   320x240 (``ER_TINY_RENDERER``, in two layers: :class:`labkit.sim.camera.Layers`), then
   the GIF written with Pillow: render time, write time and their sum (target <= 5 s);
@@ -29,7 +31,7 @@ import time
 from labkit.benchmarks.timing import ratio_row, row
 
 
-def _run(frame_every: int = 0, frame_size=(320, 240)):
+def _run(frame_every: int = 0, frame_size=(320, 240), background: bool = True):
     from labkit.planning import load_scene
     from labkit.planning.plan import plan_task
     from labkit.sim.executor import execute
@@ -40,7 +42,7 @@ def _run(frame_every: int = 0, frame_size=(320, 240)):
     world = build_world(scene)
     try:
         t0 = time.perf_counter()
-        ex = execute(world, plan, frame_every=frame_every, frame_size=frame_size)
+        ex = execute(world, plan, frame_every=frame_every, frame_size=frame_size, background=background)
         wall = time.perf_counter() - t0
     finally:
         world.close()
@@ -75,7 +77,7 @@ SPLIT = (
     ("physics step", "world", ("step",)),
     ("PyBullet state in/out", "world", ("set_arm", "set_fingers")),
     ("PyBullet state in/out", "executor", ("_read_objects", "_carry", "_finger_angles")),
-    ("clearance monitor", "executor", ("_measure",)),
+    ("clearance monitor", "executor", ("_measure", "_finish_measures")),
 )
 
 
@@ -115,7 +117,10 @@ def task2_split(quick: bool) -> list:
 def task2_headless(quick: bool) -> list:
     """Task 2 headless: execution wall time, simulated time and the real-time factor."""
     reps = 1 if quick else 3
-    runs = [_run() for _ in range(reps)]
+    runs, alone = [], []
+    for _ in range(reps):   # alternately: the monitor in its worker process, and in this one
+        runs.append(_run())
+        alone.append(_run(background=False)[1])
     wall = statistics.median(w for _, w in runs)
     sim = runs[0][0].sim_seconds
     steps = len(runs[0][0].t)
@@ -126,6 +131,8 @@ def task2_headless(quick: bool) -> list:
             note="QP + geometry from PyBullet + fcl clearances of every link to every body + physics step"),
         ratio_row("sim task2 headless: simulated / wall time", sim, wall, reps,
                   target=">= 40 x", ok=sim / wall >= 40.0),
+        ratio_row("sim task2 headless: monitor in this process / in its worker", statistics.median(alone), wall, reps,
+                  note=f"{sim / statistics.median(alone):.1f}x real time with the monitor in this process, alternately"),
     ]
 
 

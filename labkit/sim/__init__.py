@@ -7,6 +7,7 @@
 - :mod:`~labkit.sim.grip` — fingers that close until they touch; contacts counted by PyBullet.
 - :mod:`~labkit.sim.clearance` — the python-fcl clearance monitor: every robot link against
   every body (table, walls, objects, the person), every control step.
+- :mod:`~labkit.sim.background` — that monitor in a second process, beside the control loop.
 - :mod:`~labkit.sim.record` — the per-control-step log of a run (:class:`Execution`).
 - :mod:`~labkit.sim.run` — :func:`execute_plan` (execute and judge a plan),
   :func:`run_task` (plan, then execute).

@@ -46,7 +46,8 @@ either way. Every control step the clearance monitor (:mod:`labkit.sim.clearance
 measures every robot link against every body; it is handed each plan step's control steps
 together when the step ends (one vectorised pass instead of one call per step; nothing in
 the loop reads them before), the links' poses from the joint angles
-(:func:`labkit.sim.urdf.link_poses`, PyBullet's finger angles) in one pass too.
+(:func:`labkit.sim.urdf.link_poses`, PyBullet's finger angles) in one pass too, and in a
+second process while the next step runs (:mod:`labkit.sim.background`; the same numbers).
 """
 from __future__ import annotations
 
@@ -65,6 +66,7 @@ from labkit.execution.bodies import static_parts
 from labkit.planning import GRASP, INTER, PLACE
 from labkit.robot.jaco import jaco
 from labkit.robot.shapes import FINGER_Q_MAX
+from labkit.sim.background import Measuring
 from labkit.sim.camera import closeup_camera, overview_camera, render
 from labkit.sim.clearance import ClearanceMonitor
 from labkit.sim.grip import FINGERS, contact_angles, finger_contacts, holds
@@ -111,11 +113,14 @@ class Executor:
         does, once, whatever happens.
     planner : dict, optional
         budgets of every replan (``max_nodes``, ``timeout`` of :func:`~labkit.planning.plan_task`).
+    background : bool
+        measure clearances in a second process while the run goes on
+        (:mod:`labkit.sim.background`; the same numbers), when the machine has two cores.
     """
 
     def __init__(self, world, params: Params = Params(), q0=None, frame_every: int = 0,
                  frame_size=(320, 240), displace=None, closeups: bool = False, moves=(), replan: bool = True,
-                 planner=None):
+                 planner=None, background: bool = True):
         scene = world.scene
         self.world, self.scene, self.params, self.displace = world, scene, params, displace
         self.moves, self.replanning, self.planner = tuple(moves), bool(replan), dict(planner or {})
@@ -133,9 +138,11 @@ class Executor:
         self._body_ids = tuple(world.bodies.values())
         self.k = 0                                                  # control steps so far
         self.frame_every = frame_every
-        self.monitor = ClearanceMonitor(static_parts(scene), {o.name: o.size for o in scene.objects},
-                                        base=scene.robot.pose())
-        self._hand = self.monitor.links.index("jaco_link_6")
+        parts, sizes = static_parts(scene), {o.name: o.size for o in scene.objects}
+        self.monitor = ClearanceMonitor(parts, sizes, base=scene.robot.pose())
+        self._measures = Measuring(self.monitor, self.arm, parts, sizes, scene.robot.pose(), background)
+        self._batch_rows = []  # the first log row of each batch handed over
+        self._grasps = []      # the GRASP records whose deepest penetration the log gives at the end
         self._hand_link = world.links["jaco_link_6"]
         self._qd, self._synced = np.zeros(6), True
         camera = overview_camera(scene)
@@ -264,16 +271,26 @@ class Executor:
 
     def _measure(self) -> None:
         """Hand the clearance monitor the control steps logged since the last call, all at once
-        (:meth:`~labkit.sim.clearance.ClearanceMonitor.measure_steps`), and log its measures."""
+        (:class:`~labkit.sim.background.Measuring`), and log the measures come back so far."""
         if not self._measuring:
             return
         q, fingers, states, held, grip, support = zip(*self._measuring)
+        self._batch_rows.append(self.recorder.n - len(q))
         self._measuring = []
-        links = link_poses(self.arm, q, fingers, self.monitor.links)
-        states = np.array(states)
-        objects = pose_matrices(states[..., :3], states[..., 3:]).reshape(states.shape[:2] + (4, 4))
-        measures = self.monitor.measure_steps(links, objects, held, grip, support)
-        self.recorder.measured(measures, ee=links[:, self._hand, :3, 3])
+        self._measures.submit((np.array(q), np.array(fingers), np.array(states), held, grip, support))
+        self._log_measures(self._measures.ready())
+
+    def _log_measures(self, results) -> None:
+        for index, (measures, ee) in results:
+            self.recorder.measured(self._batch_rows[index], measures, ee)
+
+    def _finish_measures(self) -> tuple:
+        """Wait for the last measures, log them and the GRASP steps' deepest penetrations; the run minima."""
+        results, minima = self._measures.finish()
+        self._log_measures(results)
+        for record in self._grasps:   # the deepest any link went into any body, closing and lifting
+            record.grasp["max_penetration_m"] = self.recorder.deepest(record.index)
+        return minima
 
     def _banner(self) -> str | None:
         """The caption of a frame within :data:`BANNER_SECONDS` after a replan (the GIF marks each)."""
@@ -513,8 +530,8 @@ class Executor:
             raise
         finally:
             self._measure()
-        if step.action == GRASP:  # the deepest any link went into any body, closing and lifting
-            record.grasp["max_penetration_m"] = self.recorder.deepest(step.index)
+        if step.action == GRASP:
+            self._grasps.append(record)
         if step.action == PLACE:
             self._placed(record, target)
 
@@ -532,12 +549,20 @@ class Executor:
 
         After an event (module docstring) the rest of the plan is replaced by a new plan
         from the observed state (:meth:`replan`); the steps are numbered over the whole run.
-        ``on_step`` is called with each finished :class:`~labkit.sim.record.StepRecord`;
-        ``raise_on_failure`` re-raises a failed step's
+        ``on_step`` is called with each finished :class:`~labkit.sim.record.StepRecord`
+        (a GRASP's ``max_penetration_m`` and the log's clearances are filled in when the run
+        ends: the monitor may still be measuring); ``raise_on_failure`` re-raises a failed step's
         :class:`~labkit.errors.SimulationError` instead of returning the log with
         ``error`` set. A refused displacement (:class:`~labkit.execution.DisplaceError`)
         is always raised.
         """
+        try:
+            return self._execute(plan, on_step, raise_on_failure)
+        except BaseException:
+            self._measures.close()
+            raise
+
+    def _execute(self, plan, on_step, raise_on_failure: bool) -> Execution:
         records, error = [], None
         self.task, self.plans = plan.task, [plan]
         queue = list(plan.steps[1:])
@@ -573,7 +598,7 @@ class Executor:
         self.completed = error is None
         if self.frame_every:  # the final state closes the film
             self._frame()
-        return self.recorder.execution(records, error, self.monitor.minima())
+        return self.recorder.execution(records, error, self._finish_measures())
 
     def replan(self, ee: str) -> Replan:
         """Plan again from the observed state, the end effector at ``ee``
@@ -589,9 +614,10 @@ class Executor:
 
 def execute(world, plan, params: Params = Params(), q0=None, frame_every: int = 0, frame_size=(320, 240),
             displace=None, on_step=None, raise_on_failure: bool = False, closeups: bool = False, moves=(),
-            replan: bool = True) -> Execution:
+            replan: bool = True, background: bool = True) -> Execution:
     """Run ``plan`` in ``world`` with a fresh :class:`Executor`; its log (see :meth:`Executor.execute`)."""
-    executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups, moves, replan)
+    executor = Executor(world, params, q0, frame_every, frame_size, displace, closeups, moves, replan,
+                        background=background)
     return executor.execute(plan, on_step, raise_on_failure)
 
 

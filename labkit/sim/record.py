@@ -136,10 +136,10 @@ class Recorder:
         row[objects_at:] = np.asarray(poses, dtype=float).reshape(-1)[self._pose_columns]
         self.n += 1
 
-    def measured(self, measures, ee) -> None:
-        """The clearances and end-effector positions ``ee`` (rows, 3) of the last ``len(measures)``
-        rows, from the :class:`~labkit.sim.clearance.Measures` of those steps."""
-        rows = self._data[self.n - len(measures):self.n]
+    def measured(self, start: int, measures, ee) -> None:
+        """The clearances and end-effector positions ``ee`` (rows, 3) of the ``len(measures)`` rows
+        from row ``start``, from the :class:`~labkit.sim.clearance.Measures` of those steps."""
+        rows = self._data[start:start + len(measures)]
         for key, values in (("clearance", measures.by_body), ("link_clearance", measures.by_group),
                             ("penetration", measures.penetration), ("grip", measures.grip), ("ee", ee)):
             a, b = self._columns[key]

@@ -52,7 +52,7 @@ def _monitor_inputs(scene, task):
     plan = plan_task(scene, task).plan
     world = build_world(scene)
     try:
-        executor = Executor(world, Params())
+        executor = Executor(world, Params(), background=False)  # this process measures: its calls recorded
         calls, measure = [], executor.monitor.measure_steps
 
         def recording(links, objects, held, grip, support):
