@@ -272,10 +272,55 @@ def build(out, notebooks=None, student: bool = False, progress=None, timeout: in
     return book
 
 
+#: Seconds of one wait on a kernel channel (:func:`notebook_client`).
+POLL_SLICE = 1.0
+
+
+def _sliced(get_msg):
+    """``get_msg(timeout)`` of a kernel channel as polls of at most :data:`POLL_SLICE` s: each poll
+    that times out looks at the socket once more, so a reply whose wake-up was lost is read
+    within a slice instead of at the timeout."""
+    from queue import Empty
+
+    from jupyter_core.utils import ensure_async
+
+    async def get(timeout=None):
+        end = None if timeout is None else time.monotonic() + timeout
+        while True:
+            left = POLL_SLICE if end is None else max(0.0, min(POLL_SLICE, end - time.monotonic()))
+            try:
+                return await ensure_async(get_msg(timeout=left))
+            except Empty:
+                if end is not None and time.monotonic() >= end:
+                    raise
+    return get
+
+
+def notebook_client(nb, **options):
+    """nbclient's ``NotebookClient(nb, **options)``, its waits for the kernel's replies and output
+    cut into one-second polls.
+
+    A wait on a kernel channel is one poll of the cell's whole timeout, woken when the
+    socket's file descriptor signals. That wake-up can be lost: the kernel has replied and
+    is idle, and the client sleeps until the cell's timeout (15 minutes, seen four times
+    in this project's test runs). A poll that times out checks the socket again, so with
+    one-second polls a lost wake-up costs a second.
+    """
+    from nbclient import NotebookClient
+
+    class Client(NotebookClient):
+        async def async_start_new_kernel_client(self):
+            kc = await super().async_start_new_kernel_client()
+            for channel in (kc.shell_channel, kc.iopub_channel):
+                channel.get_msg = _sliced(channel.get_msg)
+            return kc
+
+    return Client(nb, **options)
+
+
 def _execute(path: Path, pages: dict, allow_errors: bool, timeout: int):
     """Run a notebook in a fresh kernel (cwd: its folder) with figures inline; its links rewritten."""
     import nbformat
-    from nbclient import NotebookClient
     from nbclient.exceptions import CellExecutionError
 
     nb = nbformat.read(path, as_version=4)
@@ -284,7 +329,7 @@ def _execute(path: Path, pages: dict, allow_errors: bool, timeout: int):
             cell.source = rewrite_links(cell.source, pages)
     env = dict(os.environ, MPLBACKEND="module://matplotlib_inline.backend_inline")
     current = {"cell": None}
-    client = NotebookClient(nb, timeout=timeout, kernel_name="python3", allow_errors=allow_errors,
+    client = notebook_client(nb, timeout=timeout, kernel_name="python3", allow_errors=allow_errors,
                             resources={"metadata": {"path": str(path.parent)}},
                             on_cell_start=lambda cell, cell_index: current.update(cell=cell_index))
     try:  # the kernel's own log (not the cells' output) would only clutter the terminal

@@ -279,3 +279,63 @@ def test_without_a_browser_the_test_is_skipped_with_its_reason_outside_ci_and_fa
     monkeypatch.setenv("CI", "true")
     with pytest.raises(pytest.fail.Exception, match="browser test in CI: no chromium at"):
         helpers.require_browser()
+
+
+class _LostWakeUp:
+    """A kernel channel whose poll sleeps its whole timeout when nothing was queued as it began,
+    and only then looks again: a message queued meanwhile waits for the poll's end."""
+
+    def __init__(self, ready_after: float | None):
+        import time
+
+        self.ready_at = None if ready_after is None else time.monotonic() + ready_after
+        self.polls = []
+
+    def _ready(self):
+        import time
+
+        return self.ready_at is not None and time.monotonic() >= self.ready_at
+
+    async def get_msg(self, timeout=None):
+        import asyncio
+        from queue import Empty
+
+        self.polls.append(timeout)
+        if not self._ready():
+            await asyncio.sleep(3600 if timeout is None else timeout)
+        if self._ready():
+            return {"msg_type": "execute_reply"}
+        raise Empty
+
+
+def test_kernel_waits_are_cut_into_short_polls(monkeypatch):
+    """notebook_client's channels: a reply whose wake-up is lost is read within a slice of its
+    arrival, not at the timeout; with no reply the wait still ends at its timeout."""
+    import asyncio
+    import time
+    from queue import Empty
+
+    from labkit import book
+
+    monkeypatch.setattr(book, "POLL_SLICE", 0.05)
+    late = _LostWakeUp(ready_after=0.2)
+    t0 = time.monotonic()
+    assert asyncio.run(book._sliced(late.get_msg)(timeout=30))["msg_type"] == "execute_reply"
+    assert time.monotonic() - t0 < 1.0 and max(late.polls) <= 0.05   # one poll of 30 s would take 30 s
+    forever = _LostWakeUp(ready_after=0.2)
+    assert asyncio.run(book._sliced(forever.get_msg)(timeout=None))["msg_type"] == "execute_reply"
+    never = _LostWakeUp(ready_after=None)
+    t0 = time.monotonic()
+    with pytest.raises(Empty):
+        asyncio.run(book._sliced(never.get_msg)(timeout=0.3))
+    assert 0.3 <= time.monotonic() - t0 < 1.0
+
+
+def test_a_notebook_runs_with_the_sliced_client(tmp_path):
+    import nbformat
+
+    from labkit.book import notebook_client
+
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("x = 6 * 7"), nbformat.v4.new_code_cell("print(x)")])
+    notebook_client(nb, timeout=120, kernel_name="python3").execute()
+    assert nb.cells[1].outputs[0]["text"] == "42\n"

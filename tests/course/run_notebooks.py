@@ -11,14 +11,15 @@ import time
 from pathlib import Path
 
 import nbformat
-from nbclient import NotebookClient
 
 
 def run(path: Path) -> dict:
+    from labkit.book import notebook_client
+
     nb = nbformat.read(path, as_version=4)
     t0 = time.perf_counter()
-    NotebookClient(nb, timeout=900, kernel_name="python3", allow_errors=True,
-                   resources={"metadata": {"path": str(path.parent)}}).execute()
+    notebook_client(nb, timeout=900, kernel_name="python3", allow_errors=True,
+                    resources={"metadata": {"path": str(path.parent)}}).execute()
     errors, todo = {}, []
     for i, cell in enumerate(nb.cells):
         for out in cell.get("outputs", []):

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import nbformat
 import numpy as np
-from nbclient import NotebookClient
+from labkit.book import notebook_client
 
 from labkit.grading.checks import close, unordered
 from labkit.grading.release import cell_source, exercise_of, notebook_text, release_notebook
@@ -125,8 +125,8 @@ def run(nb: dict, tmp_path) -> list:
     path = tmp_path / "nb.ipynb"
     path.write_text(notebook_text(nb))
     ran = nbformat.read(path, as_version=4)
-    NotebookClient(ran, timeout=300, kernel_name="python3", allow_errors=True,
-                   resources={"metadata": {"path": str(ROOT / "notebooks")}}).execute()
+    notebook_client(ran, timeout=300, kernel_name="python3", allow_errors=True,
+                    resources={"metadata": {"path": str(ROOT / "notebooks")}}).execute()
     return ran.cells
 
 

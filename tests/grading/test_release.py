@@ -6,7 +6,7 @@ import re
 
 import nbformat
 import pytest
-from nbclient import NotebookClient
+from labkit.book import notebook_client
 from nbclient.exceptions import CellExecutionError
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook, new_output
 
@@ -93,7 +93,7 @@ def test_cli_release_and_its_clean_error(inst, tmp_path, capsys):
 def test_released_notebook_runs_up_to_the_first_exercise(inst, tmp_path):
     release(inst, tmp_path / "s")
     nb = nbformat.read(tmp_path / "s" / "01_fixture.ipynb", as_version=4)
-    client = NotebookClient(nb, timeout=60, kernel_name="python3", allow_errors=False)
+    client = notebook_client(nb, timeout=60, kernel_name="python3", allow_errors=False)
     with pytest.raises(CellExecutionError) as err:
         client.execute()
     assert "NotImplementedError" in str(err.value)
