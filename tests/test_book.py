@@ -308,10 +308,31 @@ class _LostWakeUp:
         raise Empty
 
 
+def _wait(get, timeout):
+    """``await get(timeout=timeout)`` on an event loop of its own, in a thread of its own (this
+    thread may already run one: Playwright's sync API does)."""
+    import asyncio
+    import threading
+
+    out = {}
+
+    def run():
+        try:
+            out["value"] = asyncio.run(get(timeout=timeout))
+        except BaseException as exc:   # handed to the test's thread
+            out["error"] = exc
+
+    thread = threading.Thread(target=run)
+    thread.start()
+    thread.join()
+    if "error" in out:
+        raise out["error"]
+    return out["value"]
+
+
 def test_kernel_waits_are_cut_into_short_polls(monkeypatch):
     """notebook_client's channels: a reply whose wake-up is lost is read within a slice of its
     arrival, not at the timeout; with no reply the wait still ends at its timeout."""
-    import asyncio
     import time
     from queue import Empty
 
@@ -320,14 +341,14 @@ def test_kernel_waits_are_cut_into_short_polls(monkeypatch):
     monkeypatch.setattr(book, "POLL_SLICE", 0.05)
     late = _LostWakeUp(ready_after=0.2)
     t0 = time.monotonic()
-    assert asyncio.run(book._sliced(late.get_msg)(timeout=30))["msg_type"] == "execute_reply"
+    assert _wait(book._sliced(late.get_msg), 30)["msg_type"] == "execute_reply"
     assert time.monotonic() - t0 < 1.0 and max(late.polls) <= 0.05   # one poll of 30 s would take 30 s
     forever = _LostWakeUp(ready_after=0.2)
-    assert asyncio.run(book._sliced(forever.get_msg)(timeout=None))["msg_type"] == "execute_reply"
+    assert _wait(book._sliced(forever.get_msg), None)["msg_type"] == "execute_reply"
     never = _LostWakeUp(ready_after=None)
     t0 = time.monotonic()
     with pytest.raises(Empty):
-        asyncio.run(book._sliced(never.get_msg)(timeout=0.3))
+        _wait(book._sliced(never.get_msg), 0.3)
     assert 0.3 <= time.monotonic() - t0 < 1.0
 
 
