@@ -31,6 +31,11 @@ from concurrent.futures import Future
 
 import numpy as np
 
+from labkit.robot.jaco import jaco
+from labkit.sim.clearance import ClearanceMonitor
+from labkit.sim.urdf import link_poses
+from labkit.sim.world import pose_matrices
+
 HAND = "jaco_link_6"
 #: Seconds to wait for the worker's answer before it counts as stuck (it is then stopped and
 #: this process measures the run): some hundred times a plan step's batch on a slow machine.
@@ -42,9 +47,6 @@ def measure(monitor, arm, q, fingers, states, held, grip, support) -> tuple:
     """``(measures, ee)`` of N control steps: ``q`` (N, 6), ``fingers`` (N, 3) rad, ``states``
     (N, objects, 7) positions and quaternions; ``held``, ``grip``, ``support`` (N each) as in
     :meth:`~labkit.sim.clearance.ClearanceMonitor.measure_steps`; ``ee`` (N, 3) the hand's position."""
-    from labkit.sim.urdf import link_poses
-    from labkit.sim.world import pose_matrices
-
     links = link_poses(arm, q, fingers, monitor.links)
     states = np.asarray(states, dtype=float)
     objects = pose_matrices(states[..., :3], states[..., 3:]).reshape(states.shape[:2] + (4, 4))
@@ -79,9 +81,6 @@ def serve(fd: int) -> None:
     failure replies ``("failed", text)``.
     """
     import signal
-
-    from labkit.robot.jaco import jaco
-    from labkit.sim.clearance import ClearanceMonitor
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C stops the parent; the worker ends with its stdin
     requests, replies, runs = sys.stdin.buffer, os.fdopen(fd, "wb"), {}

@@ -155,7 +155,7 @@ class Executor:
         self._locate = Locator(scene)
         if tuple(world.bodies) != self.monitor.objects:
             raise ValueError("Executor: the world's objects and the monitor's must come in one order")
-        self._measuring = []   # the monitor's inputs of the control steps not measured yet (_measure)
+        self._unmeasured = []   # the monitor's inputs of the control steps not measured yet (_measure)
         self._cells = [((0.0,) * 3, (0.0,) * 3, None)] * len(self._body_ids)  # (lo, hi, location): none yet
         world.set_arm(self.q)
         world.set_fingers(self.fingers)
@@ -258,7 +258,7 @@ class Executor:
             self._carry(*self._hand_pose())
         self._read_objects()
         self._notice(by)
-        self._measuring.append((self.q, self._finger_angles(), self.states, self.held, self.grip,
+        self._unmeasured.append((self.q, self._finger_angles(), self.states, self.held, self.grip,
                                 support and self.held is not None))
         self.recorder.add((self.k + 1) * CONTROL_PERIOD, self.q, qd, self.fingers, index, self.states)
         if self.frame_every and self.k % self.frame_every == 0:
@@ -272,11 +272,11 @@ class Executor:
     def _measure(self) -> None:
         """Hand the clearance monitor the control steps logged since the last call, all at once
         (:class:`~labkit.sim.background.Measuring`), and log the measures come back so far."""
-        if not self._measuring:
+        if not self._unmeasured:
             return
-        q, fingers, states, held, grip, support = zip(*self._measuring)
+        q, fingers, states, held, grip, support = zip(*self._unmeasured)
         self._batch_rows.append(self.recorder.n - len(q))
-        self._measuring = []
+        self._unmeasured = []
         self._measures.submit((np.array(q), np.array(fingers), np.array(states), held, grip, support))
         self._log_measures(self._measures.ready())
 

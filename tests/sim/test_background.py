@@ -9,9 +9,11 @@ import textwrap
 import numpy as np
 import pytest
 
+from labkit.execution.bodies import static_parts
 from labkit.planning import load_scene
 from labkit.planning.plan import plan_task
 from labkit.sim import background
+from labkit.sim.clearance import ClearanceMonitor
 from labkit.sim.executor import Executor
 from labkit.sim.world import build_world
 
@@ -113,9 +115,8 @@ def test_a_stuck_worker_is_stopped_and_taken_over(scene, monkeypatch):
         world.close()
     batch = (np.array([q, q]), np.array([fingers, fingers]), np.array([executor.states] * 2),
              (None, None), (None, None), (False, False))
-    reference = background.measure(executor.monitor.__class__(*executor._measures._spec[:2],
-                                                               base=executor._measures._spec[2]),
-                                   executor.arm, *batch)
+    fresh = ClearanceMonitor(static_parts(scene), {o.name: o.size for o in scene.objects}, base=scene.robot.pose())
+    reference = background.measure(fresh, executor.arm, *batch)
     measuring, worker = executor._measures, background._worker()
     os.kill(worker.process.pid, signal.SIGSTOP)
     monkeypatch.setattr(background, "PATIENCE", 0.5)
