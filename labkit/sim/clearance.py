@@ -358,6 +358,15 @@ class ClearanceMonitor:
         (N each) as in :meth:`measure`, step by step."""
         links, objects = np.asarray(link_poses, float), np.asarray(object_poses, float)
         N = len(links)
+        shapes = {"link_poses": (links.shape, (N, len(self.links), 4, 4)),
+                  "object_poses": (objects.shape, (N, len(self.objects), 4, 4)),
+                  "held": ((len(held),), (N,)), "grip": ((len(grip),), (N,)), "support": ((len(support),), (N,))}
+        wrong = [f"{name} {got} (needs {need})" for name, (got, need) in shapes.items() if got != need]
+        if wrong:   # numpy would broadcast e.g. one object's pose to every object
+            raise ValueError(f"ClearanceMonitor.measure_steps: for {N} steps, wrong shapes: {', '.join(wrong)}")
+        for name in {*held, *grip} - {None, *self.objects}:
+            raise ValueError(f"ClearanceMonitor.measure_steps: unknown object {name!r} held or gripped; "
+                             f"the monitor's objects are {', '.join(self.objects)}")
         by_body, by_group = np.empty((N, len(self.bodies))), np.empty((N, len(self.groups)))
         penetration, grip_d = np.empty(N), np.empty(N)
         modes = [(h, g, bool(s) and h is not None) for h, g, s in zip(held, grip, support)]

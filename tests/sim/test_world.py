@@ -151,6 +151,23 @@ def test_held_box_is_part_of_the_robot_and_grip_pairs_count_as_contact(scene, wo
     assert supported.by_group[g_held] == np.inf
 
 
+def test_a_batch_of_the_wrong_shape_is_refused_by_name(scene, world):
+    monitor = _monitor(scene)
+    links = _link_poses(world, monitor)[None].repeat(2, axis=0)
+    objects = np.array([world.object_pose(o) for o in monitor.objects])[None].repeat(2, axis=0)
+    steps = ((None, None), (None, None), (False, False))
+    good = monitor.measure_steps(links, objects, *steps)
+    assert np.isfinite(good.by_body).all()
+    with pytest.raises(ValueError, match=r"object_poses \(2, 1, 4, 4\) \(needs \(2, 4, 4, 4\)\)"):
+        monitor.measure_steps(links, objects[:, :1], *steps)   # one object's pose would broadcast to all four
+    with pytest.raises(ValueError, match=r"link_poses \(2, 3, 4, 4\)"):
+        monitor.measure_steps(links[:, :3], objects, *steps)
+    with pytest.raises(ValueError, match=r"held \(1,\) \(needs \(2,\)\)"):
+        monitor.measure_steps(links, objects, (None,), *steps[1:])
+    with pytest.raises(ValueError, match="unknown object 'cup' held or gripped"):
+        monitor.measure_steps(links, objects, ("cup", "cup"), *steps[1:])
+
+
 def test_covering_spheres_hold_their_shapes(scene):
     rng = np.random.default_rng(3)
     for s in [s for s in link_shapes() if s.collide] + [Part("x", "box", (0.06, 0.12, 0.04), None, None)]:
