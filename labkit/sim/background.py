@@ -10,8 +10,10 @@ monitor in-process, bit for bit: one monitor, the same batches, in the same orde
 A batch is raw: the joint angles, PyBullet's finger angles and the object states of its
 steps; the worker makes the poses (:func:`measure`), so the control loop only copies
 numbers. The worker is a fresh interpreter (``python -c`` importing this module, one per
-Python process, started on first use), so it never runs the user's script or notebook
-again, and it ends when its parent does. With one core, with ``background=False``,
+Python process, started by a run's first batch), so it never runs the user's script or
+notebook again; it is kept for the next run, stopped after :data:`IDLE` seconds with no
+run open (a notebook kernel does not hold its memory for nothing), and it ends when its
+parent does. With one core, with ``background=False``,
 where no process can be started (a sandbox), or when the worker fails or dies, the
 executor's own monitor measures every batch here, from the first, with the same numbers.
 """
@@ -40,6 +42,8 @@ HAND = "jaco_link_6"
 #: Seconds to wait for the worker's answer before it counts as stuck (it is then stopped and
 #: this process measures the run): some hundred times a plan step's batch on a slow machine.
 PATIENCE = 300.0
+#: Seconds the worker is kept with no run open, for the next run (it holds some 70-100 MB).
+IDLE = 60.0
 _HEADER = struct.Struct("<Q")   # each message: its length, then its pickle
 
 
@@ -131,6 +135,7 @@ class _Worker:
             except (AttributeError, OSError):
                 pass
         self._lock, self._waiting, self.alive = threading.Lock(), deque(), True
+        self.runs, self._idle = set(), None   # the runs open in it; the timer that stops it when idle
         threading.Thread(target=self._read, name="labkit-monitor-replies", daemon=True).start()
 
     def request(self, message, reply: bool = True) -> Future | None:
@@ -183,7 +188,7 @@ class _Worker:
 
 
 _WORKER = None
-_WORKER_LOCK = threading.Lock()
+_WORKER_LOCK = threading.RLock()
 _RUN_IDS = itertools.count()
 
 
@@ -195,6 +200,39 @@ def _worker() -> _Worker:
             _WORKER = _Worker()
             atexit.register(_WORKER.stop)
         return _WORKER
+
+
+def _open(run: int, spec: tuple) -> _Worker:
+    """Open ``run`` in the worker (started if there is none): under the lock the idle stop
+    takes, so that it cannot stop the worker between the two."""
+    with _WORKER_LOCK:
+        worker = _worker()
+        worker.request(("open", run) + spec, reply=False)
+        worker.runs.add(run)
+        if worker._idle is not None:
+            worker._idle.cancel()
+            worker._idle = None
+        return worker
+
+
+def _release(worker: _Worker, run: int | None = None) -> None:
+    """``run`` is over (or none began); with no run open, the worker is stopped after :data:`IDLE` s."""
+    with _WORKER_LOCK:
+        worker.runs.discard(run)
+        if not worker.runs and worker.alive and worker._idle is None:
+            worker._idle = threading.Timer(IDLE, _stop_idle, (worker,))
+            worker._idle.daemon = True
+            worker._idle.start()
+
+
+def _stop_idle(worker: _Worker) -> None:
+    with _WORKER_LOCK:
+        if worker.runs or worker._idle is None:   # a run opened meanwhile
+            return
+        worker._idle = None
+        with worker._lock:
+            worker._end(f"the clearance monitor's worker was stopped after {IDLE:g} s with no run")
+        worker.stop()
 
 
 class Measuring:
@@ -212,13 +250,14 @@ class Measuring:
     def __init__(self, monitor, arm, parts, objects: dict, base, background: bool = True):
         self.monitor, self.arm, self.failure = monitor, arm, None
         self._batches, self._pending, self._done = [], deque(), 0
-        self._worker, self._run, self._opened = None, next(_RUN_IDS), False
+        self._worker, self._run = None, next(_RUN_IDS)   # the worker once the run is open in it
         self._spec = (list(parts), dict(objects), np.asarray(base, float))
-        if background and (os.cpu_count() or 1) > 1:
-            try:
-                self._worker = _worker()
+        self._wanted = background and (os.cpu_count() or 1) > 1   # the run opens in it at the first batch
+        if self._wanted:
+            try:   # started now, so that it is ready by the first batch
+                _release(_worker())
             except OSError as exc:   # no processes here: measure in this one
-                self.failure = f"no worker process ({exc})"
+                self._wanted, self.failure = False, f"no worker process ({exc})"
 
     @property
     def background(self) -> bool:
@@ -227,11 +266,16 @@ class Measuring:
 
     def submit(self, batch: tuple) -> None:
         self._batches.append(batch)
+        if self._wanted:   # the run's first batch: open the run in the worker
+            self._wanted = False
+            try:
+                self._worker = _open(self._run, self._spec)
+            except OSError as exc:   # no processes here: measure in this one
+                self.failure = f"no worker process ({exc})"
+            except WorkerGone as exc:
+                self.failure = str(exc)
         if self._worker is not None:
             try:
-                if not self._opened:
-                    self._worker.request(("open", self._run) + self._spec, reply=False)
-                    self._opened = True
                 self._pending.append(self._worker.request(("measure", self._run, batch)))
                 return
             except WorkerGone as exc:
@@ -241,6 +285,8 @@ class Measuring:
 
     def _take_over(self, why) -> None:
         """The worker is gone: this process's monitor measures every batch so far, from the first."""
+        if self._worker is not None:
+            _release(self._worker, self._run)   # (a worker that only failed this run serves the next)
         self._worker, self.failure = None, str(why)
         self._pending = deque(measure(self.monitor, self.arm, *batch) for batch in self._batches)
         self._done = 0
@@ -268,9 +314,10 @@ class Measuring:
 
     def finish(self) -> tuple:
         out = self.ready(wait=True)
-        if self._worker is not None and self._opened:
+        if self._worker is not None:
             try:
                 minima = self._worker.request(("close", self._run)).result(timeout=PATIENCE)
+                _release(self._worker, self._run)
                 self._worker = None
                 return out, minima
             except (WorkerGone, TimeoutError) as exc:
@@ -281,9 +328,10 @@ class Measuring:
         return out, self.monitor.minima()
 
     def close(self) -> None:
-        if self._worker is not None and self._opened:
+        if self._worker is not None:
             try:
                 self._worker.request(("close", self._run))
             except WorkerGone:
                 pass
+            _release(self._worker, self._run)
             self._worker = None

@@ -5,6 +5,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import time
 
 import numpy as np
 import pytest
@@ -99,7 +100,7 @@ def test_a_batch_the_worker_cannot_measure_fails_here_with_the_monitors_error(sc
     measuring.submit(bad)   # five joint angles a step for a six-joint arm
     with pytest.raises(ValueError, match="reshape"):
         measuring.finish()
-    if measuring._opened:   # the worker said what failed, and this process measured again
+    if (os.cpu_count() or 1) > 1:   # the worker said what failed, and this process measured again
         assert measuring.failure.startswith("ValueError")
 
 
@@ -125,6 +126,50 @@ def test_a_stuck_worker_is_stopped_and_taken_over(scene, monkeypatch):
     assert "no answer for 0.5 s" in measuring.failure and worker.process.poll() is not None
     (index, (measures, ee)), = results
     assert index == 0 and np.array_equal(measures.by_body, reference[0].by_body) and np.array_equal(ee, reference[1])
+
+
+def _ended(process, within: float = 10.0) -> bool:
+    deadline = time.monotonic() + within
+    while process.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return process.poll() is not None
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: the executor measures in its own process")
+def test_an_idle_worker_is_stopped_and_the_next_run_starts_another(scene, plan, alone, monkeypatch):
+    monkeypatch.setattr(background, "IDLE", 0.5)
+    executor, ex = _run(scene, plan)
+    worker = background._WORKER
+    assert executor._measures.failure is None and worker.process.poll() is None   # kept for the next run
+    _same(alone, ex)
+    assert _ended(worker.process) and not worker.alive   # stopped once idle
+    executor, ex = _run(scene, plan)
+    assert executor._measures.failure is None and background._WORKER is not worker
+    _same(alone, ex)
+
+
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="one core: the executor measures in its own process")
+def test_a_worker_is_not_stopped_while_a_run_is_open(scene, monkeypatch):
+    monkeypatch.setattr(background, "IDLE", 0.2)
+    world = build_world(scene)
+    try:
+        executor = Executor(world)
+        executor._read_objects()
+    finally:
+        world.close()
+    batch = (np.array([executor.q]), np.zeros((1, 3)), np.array([executor.states]), (None,), (None,), (False,))
+    parts, sizes = static_parts(scene), {o.name: o.size for o in scene.objects}
+    first, second = (background.Measuring(ClearanceMonitor(parts, sizes, base=scene.robot.pose()), executor.arm,
+                                          parts, sizes, scene.robot.pose()) for _ in range(2))
+    first.submit(batch)
+    worker = background._WORKER
+    second.submit(batch)
+    second.finish()     # one run ends while the first is still open
+    time.sleep(1.0)     # five idle periods
+    first.submit(batch)
+    results, _ = first.finish()
+    assert first.failure is None and second.failure is None and [i for i, _ in results] == [0, 1]
+    assert _ended(worker.process)   # both runs closed: now it is stopped
 
 
 def test_a_script_without_a_main_guard_runs_once(tmp_path):
