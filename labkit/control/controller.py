@@ -155,9 +155,10 @@ class Goal:
         return names
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False)
 class StepResult:
-    """One control step's command and everything worth logging.
+    """One control step's command and everything worth logging (not frozen, as :class:`QP`:
+    one is built every control step, and a frozen one costs 1.2 us more to build).
 
     ``qdot`` (n,) rad/s, zeros on a safe stop; ``status`` one of
     :data:`STATUSES`; ``detail`` the solver's own words; ``task_error`` x_tilde (m);

@@ -112,9 +112,10 @@ class QP:
                   np.concatenate([self.lower, np.zeros(k)]), np.concatenate([self.upper, np.full(k, s_max)]))
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(eq=False, slots=True)
 class Solution:
-    """A backend's answer: ``x`` (None unless optimal), ``status``, solver ``detail``, wall ``seconds``."""
+    """A backend's answer: ``x`` (None unless optimal), ``status``, solver ``detail``, wall ``seconds``
+    (not frozen, as :class:`QP`: one is built every control step)."""
 
     x: np.ndarray | None
     status: str
