@@ -10,7 +10,7 @@ monitor in-process, bit for bit: one monitor, the same batches, in the same orde
 A batch is raw: the joint angles, PyBullet's finger angles and the object states of its
 steps; the worker makes the poses (:func:`measure`), so the control loop only copies
 numbers. The worker is a fresh interpreter (``python -c`` importing this module, one per
-Python process, started by a run's first batch), so it never runs the user's script or
+Python process, started when a run begins), so it never runs the user's script or
 notebook again; it is kept for the next run, stopped after :data:`IDLE` seconds with no
 run open (a notebook kernel does not hold its memory for nothing), and it ends when its
 parent does. With one core, with ``background=False``,

@@ -364,8 +364,9 @@ class ClearanceMonitor:
         wrong = [f"{name} {got} (needs {need})" for name, (got, need) in shapes.items() if got != need]
         if wrong:   # numpy would broadcast e.g. one object's pose to every object
             raise ValueError(f"ClearanceMonitor.measure_steps: for {N} steps, wrong shapes: {', '.join(wrong)}")
-        for name in {*held, *grip} - {None, *self.objects}:
-            raise ValueError(f"ClearanceMonitor.measure_steps: unknown object {name!r} held or gripped; "
+        unknown = sorted({*held, *grip} - {None, *self.objects})
+        if unknown:
+            raise ValueError(f"ClearanceMonitor.measure_steps: unknown object {unknown[0]!r} held or gripped; "
                              f"the monitor's objects are {', '.join(self.objects)}")
         by_body, by_group = np.empty((N, len(self.bodies))), np.empty((N, len(self.groups)))
         penetration, grip_d = np.empty(N), np.empty(N)
