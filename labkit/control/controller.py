@@ -420,7 +420,7 @@ def _yaw_row(x, J_w, v, weight: float, eta: float) -> tuple:
     e = float(x @ v)
     (x0, x1, x2), (v0, v1, v2) = x.tolist(), v.tolist()
     x_cross_v = np.array([x1 * v2 - x2 * v1, x2 * v0 - x0 * v2, x0 * v1 - x1 * v0])  # np.cross, without its overhead
-    return weight * (x_cross_v @ J_w), weight * eta * e, e
+    return weight * np.dot(x_cross_v, J_w), weight * eta * e, e
 
 
 def simulate(controller: Controller, q0, goal: Goal, duration: float, dt: float = 0.01, until=None):

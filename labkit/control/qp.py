@@ -322,11 +322,12 @@ class DaqpQP:
         n, A = self.shape[0], qp.A
         if qp.lam != self._lam:
             self._lam, self._lam_eye = qp.lam, qp.lam * np.eye(n)
-        H = A.T @ A
+        At = A.T
+        H = np.dot(At, A)   # np.dot: the same products as @, sooner on arrays this small
         H += self._lam_eye
         upper, lower = self._upper, self._lower
         upper[:n], upper[n:], lower[:n] = qp.upper, qp.w, qp.lower
-        x, _, flag, info = self._daqp(H, A.T @ qp.b, qp.W, upper, lower, self._sense, **self._settings)
+        x, _, flag, info = self._daqp(H, np.dot(At, qp.b), qp.W, upper, lower, self._sense, **self._settings)
         if flag == 1:  # DAQP stops only at a point feasible to primal_tol: clip into the box, check finite
             np.minimum(np.maximum(x, qp.lower, out=x), qp.upper, out=x)
             if isfinite(sum(x.tolist())):
