@@ -227,8 +227,8 @@ def _release(worker: _Worker, run: int | None = None) -> None:
 
 def _stop_idle(worker: _Worker) -> None:
     with _WORKER_LOCK:
-        if worker.runs or worker._idle is None:   # a run opened meanwhile
-            return
+        if worker.runs or worker._idle is not threading.current_thread():   # a run opened meanwhile
+            return   # (or this timer was cancelled too late, and another one stands)
         worker._idle = None
         with worker._lock:
             worker._end(f"the clearance monitor's worker was stopped after {IDLE:g} s with no run")
